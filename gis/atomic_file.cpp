@@ -1,0 +1,32 @@
+#include "atomic_file.hpp"
+
+#include <unistd.h>
+
+#include <system_error>
+
+#include "core/error.hpp"
+
+namespace rainflood::gis {
+
+AtomicFile::AtomicFile(std::filesystem::path final_path) : m_final(std::move(final_path)) {
+  const auto dir = m_final.has_parent_path() ? m_final.parent_path() : std::filesystem::path(".");
+  if (!std::filesystem::is_directory(dir))
+    throw IoError("gis: cannot write '" + m_final.string() + "': folder '" + dir.string() + "' does not exist");
+  m_temp = dir / ("." + m_final.filename().string() + ".part-" + std::to_string(::getpid()));
+}
+
+AtomicFile::~AtomicFile() {
+  if (!m_committed) {
+    std::error_code ignored;
+    std::filesystem::remove(m_temp, ignored);
+  }
+}
+
+void AtomicFile::commit() {
+  std::error_code ec;
+  std::filesystem::rename(m_temp, m_final, ec);
+  if (ec) throw IoError("gis: cannot rename '" + m_temp.string() + "' to '" + m_final.string() + "': " + ec.message());
+  m_committed = true;
+}
+
+}  // namespace rainflood::gis

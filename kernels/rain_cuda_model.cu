@@ -1,0 +1,242 @@
+// The CUDA backend of the rain model: drop state resident on the device as structure of arrays,
+// one thread per drop, the shared per-drop physics of physics/rain_drop.hpp (built with
+// --fmad=false so that it rounds exactly as the CPU backend does), integer atomics on the matrix.
+#include <cub/device/device_reduce.cuh>
+
+#include <mutex>
+
+#include "cuda_backend.hpp"
+#include "cuda_check.cuh"
+#include "device_buffer.cuh"
+#include "physics/rain_drop.hpp"
+
+namespace rainflood::cuda {
+namespace {
+
+using physics::VolumeCount;
+static_assert(sizeof(VolumeCount) == sizeof(unsigned long long), "atomicAdd needs 64-bit counts");
+
+__global__ void initial_fill_kernel(physics::DropView d, physics::RainStepParams p, float low_z) {
+  const std::int64_t i = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x;
+  if (i < d.n) physics::respawn_drop(d, i, p, low_z);
+}
+
+__global__ void rain_step_kernel(physics::DropView d, physics::RainStepParams p, physics::HeightFieldView h,
+                                 physics::PrecipitationView m, unsigned long long* outside) {
+  const std::int64_t i = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x;
+  if (i >= d.n) return;
+  const VolumeCount carried = d.carried[i] + physics::step_gain(d, i, p);
+  float hx = 0.0f;
+  float hy = 0.0f;
+  const physics::DropFate fate = physics::advance_drop(d, i, p, h, hx, hy);
+  if (fate == physics::DropFate::Flying) {
+    d.carried[i] = carried;
+    return;
+  }
+  std::int64_t cell = 0;
+  if (fate == physics::DropFate::Hit && physics::matrix_cell(m, hx, hy, cell)) {
+    atomicAdd(m.hits + cell, 1u);
+    atomicAdd(reinterpret_cast<unsigned long long*>(m.volume) + cell, static_cast<unsigned long long>(carried));
+  } else if (carried > 0) {
+    atomicAdd(outside, static_cast<unsigned long long>(carried));
+  }
+  d.carried[i] = 0;
+  physics::respawn_drop(d, i, p, 0.0f);
+}
+
+constexpr int k_block = 256;
+
+unsigned grid_for(std::int64_t n) { return static_cast<unsigned>((n + k_block - 1) / k_block); }
+
+class CudaRainModel final : public rain::RainModel {
+public:
+  CudaRainModel(rain::RainSetup setup, rain::Storm storm, const core::Grid<float>& heights, float cell_dx,
+                float cell_dy)
+      : RainModel(std::move(setup), std::move(storm), cell_dx, cell_dy), m_nx(heights.nx), m_ny(heights.ny) {
+    m_device = query_device();
+    RAINFLOOD_CUDA_CHECK(cudaStreamCreateWithFlags(&m_stream, cudaStreamNonBlocking));
+    const auto n = static_cast<std::size_t>(m_setup.drop_count());
+    for (auto* b : {&m_x, &m_y, &m_z, &m_vx, &m_vy, &m_vz}) b->resize(n);
+    m_carried.resize(n);
+    m_carried.zero(m_stream);
+    m_site.upload(m_setup.drop_site, m_stream);
+    const std::size_t cells = static_cast<std::size_t>(m_nx) * static_cast<std::size_t>(m_ny);
+    m_hits.resize(cells);
+    m_hits.zero(m_stream);
+    m_volume.resize(cells);
+    m_volume.zero(m_stream);
+    m_outside.resize(1);
+    m_outside.zero(m_stream);
+    set_height_field(heights);
+    const physics::DropView d = view();
+    if (d.n > 0) {
+      initial_fill_kernel<<<grid_for(d.n), k_block, 0, m_stream>>>(d, initial_params(),
+                                                                    static_cast<float>(m_setup.fill_low_z));
+      RAINFLOOD_CUDA_CHECK_LAUNCH("initial_fill_kernel");
+    }
+    RAINFLOOD_CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  }
+
+  ~CudaRainModel() override {
+    if (m_stream) cudaStreamDestroy(m_stream);
+  }
+
+  [[nodiscard]] std::string backend_name() const override { return "cuda (" + m_device.name + ")"; }
+
+  void set_height_field(const core::Grid<float>& heights) override {
+    if (heights.nx != m_nx || heights.ny != m_ny) throw Error("cuda rain: height field size changed");
+    m_heights.upload(heights.data, m_stream);
+  }
+
+  rain::PrecipitationMatrix read_matrix() override {
+    rain::PrecipitationMatrix out;
+    out.hits = core::Grid<std::uint32_t>(m_nx, m_ny);
+    out.volume = core::Grid<VolumeCount>(m_nx, m_ny);
+    m_hits.download(out.hits.data, m_stream);
+    m_volume.download(out.volume.data, m_stream);
+    return out;
+  }
+
+  rain::DropSnapshot read_drops() override {
+    rain::DropSnapshot s;
+    m_x.download(s.x, m_stream);
+    m_y.download(s.y, m_stream);
+    m_z.download(s.z, m_stream);
+    m_vx.download(s.vx, m_stream);
+    m_vy.download(s.vy, m_stream);
+    m_vz.download(s.vz, m_stream);
+    m_carried.download(s.carried, m_stream);
+    return s;
+  }
+
+  void synchronize() override { RAINFLOOD_CUDA_CHECK(cudaStreamSynchronize(m_stream)); }
+
+  rain::RainTotals totals() override {
+    rain::RainTotals t;
+    const rain::PrecipitationMatrix matrix = read_matrix();
+    for (auto v : matrix.volume.data) t.delivered += v;
+    for (auto v : matrix.hits.data) t.hits += v;
+    t.in_flight = device_sum(m_carried);
+    std::vector<unsigned long long> outside;
+    m_outside.download(outside, m_stream);
+    t.outside = outside[0];
+    return t;
+  }
+
+protected:
+  void upload_site_rates(const std::vector<double>& rates) override { m_rates.upload(rates, m_stream); }
+
+  void advance(const physics::RainStepParams& params) override {
+    physics::RainStepParams p = params;
+    if (m_storm.gridded()) p.site_gain_rate = m_rates.get();
+    const physics::DropView d = view();
+    if (d.n == 0) return;
+    const physics::HeightFieldView h{m_heights.get(), m_nx, m_ny, m_cell_dx, m_cell_dy};
+    const physics::PrecipitationView m{m_hits.get(), m_volume.get(), m_nx, m_ny, m_cell_dx, m_cell_dy};
+    rain_step_kernel<<<grid_for(d.n), k_block, 0, m_stream>>>(d, p, h, m, m_outside.get());
+    RAINFLOOD_CUDA_CHECK_LAUNCH("rain_step_kernel");
+#ifndef NDEBUG
+    RAINFLOOD_CUDA_CHECK(cudaStreamSynchronize(m_stream));
+#endif
+  }
+
+private:
+  physics::DropView view() {
+    return {m_x.get(), m_y.get(), m_z.get(), m_vx.get(), m_vy.get(), m_vz.get(),
+            m_carried.get(), m_site.get(), m_setup.drop_count()};
+  }
+
+  physics::VolumeTotal device_sum(const DeviceBuffer<VolumeCount>& values) {
+    if (values.size() == 0) return 0;
+    DeviceBuffer<unsigned long long> result(1);
+    std::size_t temp_bytes = 0;
+    auto* in = reinterpret_cast<const unsigned long long*>(values.get());
+    RAINFLOOD_CUDA_CHECK(cub::DeviceReduce::Sum(nullptr, temp_bytes, in, result.get(),
+                                                static_cast<int64_t>(values.size()), m_stream));
+    DeviceBuffer<unsigned char> temp(temp_bytes);
+    RAINFLOOD_CUDA_CHECK(cub::DeviceReduce::Sum(temp.get(), temp_bytes, in, result.get(),
+                                                static_cast<int64_t>(values.size()), m_stream));
+    std::vector<unsigned long long> host;
+    result.download(host, m_stream);
+    return host[0];
+  }
+
+  DeviceInfo m_device;
+  cudaStream_t m_stream = nullptr;
+  int m_nx, m_ny;
+  DeviceBuffer<float> m_x, m_y, m_z, m_vx, m_vy, m_vz;
+  DeviceBuffer<VolumeCount> m_carried;
+  DeviceBuffer<std::uint32_t> m_site;
+  DeviceBuffer<float> m_heights;
+  DeviceBuffer<std::uint32_t> m_hits;
+  DeviceBuffer<VolumeCount> m_volume;
+  DeviceBuffer<unsigned long long> m_outside;
+  DeviceBuffer<double> m_rates;
+};
+
+}  // namespace
+
+DeviceInfo query_device() {
+  static std::once_flag once;
+  static DeviceInfo info;
+  std::call_once(once, [] {
+    int count = 0;
+    const cudaError_t status = cudaGetDeviceCount(&count);
+    if (status != cudaSuccess || count == 0) {
+      info.why_unavailable = status == cudaErrorInsufficientDriver || status == cudaErrorNoDevice
+                                 ? std::string("no NVIDIA GPU or driver on this machine")
+                                 : std::string("CUDA: ") + cudaGetErrorString(status);
+      cudaGetLastError();  // clear the sticky error state
+      return;
+    }
+    cudaDeviceProp prop{};
+    if (cudaGetDeviceProperties(&prop, 0) != cudaSuccess) {
+      info.why_unavailable = "cannot read the properties of device 0";
+      return;
+    }
+    info.available = true;
+    info.name = prop.name;
+    info.compute_major = prop.major;
+    info.compute_minor = prop.minor;
+    info.multiprocessors = prop.multiProcessorCount;
+    info.memory_bytes = prop.totalGlobalMem;
+    std::size_t free_bytes = 0;
+    std::size_t total = 0;
+    if (cudaMemGetInfo(&free_bytes, &total) == cudaSuccess) info.free_bytes = free_bytes;
+  });
+  return info;
+}
+
+double measure_copy_bandwidth(std::size_t bytes, int repeats) {
+  DeviceBuffer<unsigned char> a(bytes);
+  DeviceBuffer<unsigned char> b(bytes);
+  RAINFLOOD_CUDA_CHECK(cudaMemset(a.get(), 1, bytes));
+  RAINFLOOD_CUDA_CHECK(cudaMemcpy(b.get(), a.get(), bytes, cudaMemcpyDeviceToDevice));  // warm-up
+  cudaEvent_t start, stop;
+  RAINFLOOD_CUDA_CHECK(cudaEventCreate(&start));
+  RAINFLOOD_CUDA_CHECK(cudaEventCreate(&stop));
+  RAINFLOOD_CUDA_CHECK(cudaEventRecord(start));
+  for (int r = 0; r < repeats; ++r)
+    RAINFLOOD_CUDA_CHECK(cudaMemcpy(b.get(), a.get(), bytes, cudaMemcpyDeviceToDevice));
+  RAINFLOOD_CUDA_CHECK(cudaEventRecord(stop));
+  RAINFLOOD_CUDA_CHECK(cudaEventSynchronize(stop));
+  float ms = 0;
+  RAINFLOOD_CUDA_CHECK(cudaEventElapsedTime(&ms, start, stop));
+  cudaEventDestroy(start);
+  cudaEventDestroy(stop);
+  return 2.0 * static_cast<double>(bytes) * repeats / (ms * 1e-3);  // bytes read + written per second
+}
+
+std::unique_ptr<rain::RainModel> make_cuda_rain_model(rain::RainSetup setup, rain::Storm storm,
+                                                      const core::Grid<float>& heights, float cell_dx, float cell_dy) {
+  const DeviceInfo device = query_device();
+  if (!device.available) throw BackendUnavailable("cuda: no usable GPU (" + device.why_unavailable + ")");
+  const double need = static_cast<double>(setup.drop_count()) * (6 * sizeof(float) + sizeof(VolumeCount) + 4) +
+                      static_cast<double>(heights.size()) * (4 + 4 + 8);
+  if (need > static_cast<double>(device.free_bytes))
+    throw BackendUnavailable("cuda: the rain model needs " + std::to_string(need / 1073741824.0) + " GiB but " +
+                             device.name + " has " + std::to_string(device.free_bytes / 1073741824.0) + " GiB free");
+  return std::make_unique<CudaRainModel>(std::move(setup), std::move(storm), heights, cell_dx, cell_dy);
+}
+
+}  // namespace rainflood::cuda

@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# On the GPU machine (no GDAL, no netCDF): build the core, the CUDA backends, their tests and the
+# benchmarks from source in one go, run the tests and the benchmarks. Logs go to $OUT when set.
+# Usage: bash scripts/device_check.sh [bench args...]
+set -uo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+out=${OUT:-$root/device_out}
+mkdir -p "$out"
+build=/tmp/rainflood-device-build
+nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.sm,clocks.max.sm --format=csv | tee "$out/gpu.txt"
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DRAINFLOOD_WITH_GIS=OFF -DRAINFLOOD_WITH_CUDA=ON \
+      -DRAINFLOOD_WARNINGS_AS_ERRORS=ON > "$out/configure.log" 2>&1 || { tail -40 "$out/configure.log"; exit 1; }
+cmake --build "$build" -j "$(nproc)" > "$out/build.log" 2>&1 || { grep -E "error|Error" "$out/build.log" | head -40; exit 1; }
+echo "== build ok"
+(cd "$build" && ctest --output-on-failure -j 4 > "$out/ctest.log" 2>&1); rc=$?
+grep -E "tests passed|Failed|Skipped|\*\*\*" "$out/ctest.log" | head -40
+echo "== ctest rc=$rc"
+if command -v compute-sanitizer >/dev/null; then
+  compute-sanitizer --tool memcheck --leak-check none "$build/tests/rain_tests" --gtest_filter='RainParity.*:*ThinRidge/cuda' > "$out/memcheck.log" 2>&1
+  echo "== memcheck rc=$? $(grep -E 'ERROR SUMMARY' "$out/memcheck.log")"
+  compute-sanitizer --tool racecheck "$build/tests/rain_tests" --gtest_filter='*ThinRidge/cuda' > "$out/racecheck.log" 2>&1
+  echo "== racecheck rc=$? $(grep -E 'RACECHECK SUMMARY|ERROR SUMMARY' "$out/racecheck.log")"
+fi
+"$build/tests/bench/rain_bench" "$@" 2>&1 | tee "$out/rain_bench.txt"
+exit $rc

@@ -1,0 +1,21 @@
+# rainflood_core: terrain, rain, SPH, carpet, scenario, products. No GDAL, no GL, no CUDA runtime.
+configure_file(core/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+add_library(rainflood_core STATIC
+  ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
+  terrain/terrain.cpp
+  terrain/run_memory.cpp
+  terrain/sample_dems.cpp
+  rain/storm.cpp
+  rain/rain_setup.cpp
+  rain/rain_model.cpp
+  rain/cpu_rain_model.cpp
+)
+target_include_directories(rainflood_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(rainflood_core PUBLIC RAINFLOOD_HAS_CUDA=$<BOOL:${RAINFLOOD_HAS_CUDA}>)
+target_link_libraries(rainflood_core PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen PRIVATE rainflood_warnings)
+# The per-drop physics must round the same way on the CPU and the GPU (tests/rain/rain_parity_test.cpp):
+# no fused multiply-add contraction in the core either.
+target_compile_options(rainflood_core PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)

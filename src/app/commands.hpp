@@ -1,0 +1,45 @@
+#pragma once
+// The subcommands of the rainflood program. Each returns the process exit code; errors are thrown
+// as rainflood::Error and turned into one line by main().
+#include <cstdint>
+#include <optional>
+#include <string>
+
+namespace rainflood::app {
+
+struct DemArgs {
+  std::string dem;
+  std::string crs;                       ///< --crs for DEMs without one
+  std::optional<double> memory_limit_gib;
+};
+
+int run_info(const DemArgs& dem, bool json);
+int run_export(const DemArgs& dem, const std::string& out_dir, const std::string& command_line);
+int run_make_sample_dems(const std::string& out_dir, const std::string& command_line);
+
+struct RainArgs {
+  DemArgs dem;
+  std::string out_dir = "rainflood_rain";
+  std::string backend = "auto";
+  double rain_mm_h = 50.0;
+  double rain_start_s = 0.0;
+  double rain_hours = 1.0;
+  std::string hyetograph;          ///< CSV time_s,intensity_mm_h
+  std::string hyetograph_interp = "step";
+  std::string rain_grid;           ///< CF-NetCDF series
+  std::string rain_grid_variable = "rain";
+  std::string rain_grid_list;      ///< CSV start_s,end_s,file
+  std::string area_mask;           ///< raster, non-zero = rain
+  double end_hours = 1.0;
+  double dt_s = 0.1;
+  double output_every_s = 600.0;
+  double wind_east = 0.0;
+  double wind_north = 0.0;
+  double drop_diameter_mm = 2.0;
+  double site_spacing_m = 0.0;
+  std::uint64_t seed = 1;
+};
+
+int run_rain(const RainArgs& args, const std::string& command_line);
+
+}  // namespace rainflood::app

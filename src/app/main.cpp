@@ -1,0 +1,107 @@
+// The rainflood program: parses the command line, runs one subcommand, and is the only place
+// that catches errors: each is printed as one line and turned into a non-zero exit code.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <iostream>
+
+#include "app/commands.hpp"
+#include "backends/backend.hpp"
+#include "core/error.hpp"
+#include "core/version.hpp"
+
+namespace {
+
+std::string version_text() {
+  const auto gpu = rainflood::backends::gpu_status();
+  std::string backends;
+  for (const auto& b : rainflood::core::compiled_backends()) backends += (backends.empty() ? "" : ", ") + b;
+  return fmt::format("{}\nbackends: {}\ngpu: {}", rainflood::core::version_line(), backends,
+                     gpu.device_present ? gpu.device_name : "none (" + gpu.detail + ")");
+}
+
+void add_dem_options(CLI::App* cmd, rainflood::app::DemArgs& dem) {
+  cmd->add_option("dem", dem.dem, "DEM raster (GeoTIFF, COG, ESRI ASCII grid, VRT, ...)")->required();
+  cmd->add_option("--crs", dem.crs, "CRS for a DEM that has none (EPSG:32633, PROJ string or WKT)");
+  cmd->add_option("--memory-limit-gib", dem.memory_limit_gib, "memory a run may use [GiB] (default: what is available)");
+}
+
+std::string joined(int argc, char** argv) {
+  std::string s;
+  for (int i = 0; i < argc; ++i) s += (i ? " " : "") + std::string(argv[i]);
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace rainflood;
+  CLI::App cli{"rainflood: rain and SPH surface flow over real terrain, with flood maps for GIS"};
+  cli.set_version_flag("--version", version_text());
+  cli.require_subcommand(1);
+
+  app::DemArgs info_dem;
+  bool info_json = false;
+  auto* info = cli.add_subcommand("info", "describe a DEM and the memory a run on it needs");
+  add_dem_options(info, info_dem);
+  info->add_flag("--json", info_json, "print JSON instead of text");
+
+  app::DemArgs export_dem;
+  std::string export_out = "rainflood_export";
+  auto* exp = cli.add_subcommand("export", "write the DEM's terrain as GeoTIFF (COG) and CF-NetCDF");
+  add_dem_options(exp, export_dem);
+  exp->add_option("--out", export_out, "output folder")->capture_default_str();
+
+  std::string samples_out = "sample_dems";
+  auto* samples = cli.add_subcommand("make-sample-dems", "regenerate the bundled sample DEMs");
+  samples->add_option("dir", samples_out, "output folder")->capture_default_str();
+
+  app::RainArgs r;
+  auto* rain = cli.add_subcommand("rain", "run the rain model alone and write the rain delivered to each cell");
+  add_dem_options(rain, r.dem);
+  rain->add_option("--out", r.out_dir, "output folder")->capture_default_str();
+  rain->add_option("--backend", r.backend, "cpu | cuda | auto")->capture_default_str();
+  rain->add_option("--rain-mm-h", r.rain_mm_h, "constant intensity [mm/h]")->capture_default_str();
+  rain->add_option("--rain-start-s", r.rain_start_s, "start of the constant rain [s]")->capture_default_str();
+  rain->add_option("--rain-hours", r.rain_hours, "duration of the constant rain [h]")->capture_default_str();
+  rain->add_option("--hyetograph", r.hyetograph, "CSV time_s,intensity_mm_h (replaces the constant rain)");
+  rain->add_option("--hyetograph-interpolation", r.hyetograph_interp, "step | linear")->capture_default_str();
+  rain->add_option("--rain-grid", r.rain_grid, "CF-NetCDF rain series (time, y, x)");
+  rain->add_option("--rain-grid-variable", r.rain_grid_variable, "its variable")->capture_default_str();
+  rain->add_option("--rain-grid-list", r.rain_grid_list, "CSV start_s,end_s,file of GeoTIFFs in mm/h");
+  rain->add_option("--area-mask", r.area_mask, "raster: rain falls where it is non-zero");
+  rain->add_option("--end-hours", r.end_hours, "simulated time [h]")->capture_default_str();
+  rain->add_option("--dt-s", r.dt_s, "rain time step [s]")->capture_default_str();
+  rain->add_option("--wind-east", r.wind_east, "wind towards the east [m/s]")->capture_default_str();
+  rain->add_option("--wind-north", r.wind_north, "wind towards the north [m/s]")->capture_default_str();
+  rain->add_option("--drop-diameter-mm", r.drop_diameter_mm, "drop diameter [mm]")->capture_default_str();
+  rain->add_option("--site-spacing-m", r.site_spacing_m, "birth-site spacing [m], 0 = DEM cell")->capture_default_str();
+  rain->add_option("--seed", r.seed, "random seed")->capture_default_str();
+
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return cli.exit(e);
+  }
+
+  const std::string command_line = joined(argc, argv);
+  try {
+    if (*info) return app::run_info(info_dem, info_json);
+    if (*exp) return app::run_export(export_dem, export_out, command_line);
+    if (*samples) return app::run_make_sample_dems(samples_out, command_line);
+    if (*rain) return app::run_rain(r, command_line);
+  } catch (const ConfigError& e) {
+    std::cerr << "rainflood: error: " << e.what() << "\n";
+    return 2;
+  } catch (const InputError& e) {
+    std::cerr << "rainflood: error: " << e.what() << "\n";
+    return 2;
+  } catch (const BackendUnavailable& e) {
+    std::cerr << "rainflood: error: " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "rainflood: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 1;
+}

@@ -1,0 +1,33 @@
+#pragma once
+// The one place where a backend is chosen (`--backend cpu|cuda|auto`).
+#include <memory>
+#include <string>
+
+#include "core/grid.hpp"
+#include "rain/rain_model.hpp"
+
+namespace rainflood::backends {
+
+enum class Backend { Cpu, Cuda, Auto };
+
+/// "cpu" | "cuda" | "auto"; anything else is a ConfigError naming `key`.
+Backend parse_backend(const std::string& text, const std::string& key = "--backend");
+
+/// What this machine offers: whether the build has CUDA and a GPU is present, in words.
+struct GpuStatus {
+  bool built_with_cuda = false;
+  bool device_present = false;
+  std::string device_name;
+  std::string detail;  ///< why not, when not
+  std::size_t device_memory_bytes = 0;
+};
+GpuStatus gpu_status();
+
+/// The rain model for `backend`. Auto takes the GPU when one is present and says which it took in
+/// `chosen` (e.g. "auto: cuda (NVIDIA H100 80GB HBM3)" or "auto: no GPU (...), using cpu-openmp").
+/// Cuda on a build or machine without one is a BackendUnavailable error.
+std::unique_ptr<rain::RainModel> make_rain_model(Backend backend, rain::RainSetup setup, rain::Storm storm,
+                                                 const core::Grid<float>& heights, float cell_dx, float cell_dy,
+                                                 std::string& chosen);
+
+}  // namespace rainflood::backends

@@ -1,0 +1,107 @@
+// The CPU backend of the rain model: OpenMP over drops, the shared per-drop physics of
+// physics/rain_drop.hpp, integer atomics on the precipitation matrix (order-independent, so
+// every thread count gives the same matrix).
+#include <omp.h>
+
+#include <algorithm>
+
+#include "rain/rain_model.hpp"
+
+namespace rainflood::rain {
+namespace {
+
+class CpuRainModel final : public RainModel {
+public:
+  CpuRainModel(RainSetup setup, Storm storm, const core::Grid<float>& heights, float cell_dx, float cell_dy)
+      : RainModel(std::move(setup), std::move(storm), cell_dx, cell_dy), m_heights(heights) {
+    const auto n = static_cast<std::size_t>(m_setup.drop_count());
+    for (auto* v : {&m_x, &m_y, &m_z, &m_vx, &m_vy, &m_vz}) v->assign(n, 0.0f);
+    m_carried.assign(n, 0);
+    m_hits = core::Grid<std::uint32_t>(heights.nx, heights.ny, 0);
+    m_volume = core::Grid<physics::VolumeCount>(heights.nx, heights.ny, 0);
+    const physics::DropView d = view();
+    const physics::RainStepParams p = initial_params();
+    const auto low = static_cast<float>(m_setup.fill_low_z);
+#pragma omp parallel for schedule(static)
+    for (std::int64_t i = 0; i < d.n; ++i) physics::respawn_drop(d, i, p, low);
+  }
+
+  [[nodiscard]] std::string backend_name() const override {
+    return "cpu-openmp (" + std::to_string(omp_get_max_threads()) + " threads)";
+  }
+
+  void set_height_field(const core::Grid<float>& heights) override { m_heights = heights; }
+
+  PrecipitationMatrix read_matrix() override { return {m_hits, m_volume}; }
+
+  DropSnapshot read_drops() override { return {m_x, m_y, m_z, m_vx, m_vy, m_vz, m_carried}; }
+
+  RainTotals totals() override {
+    RainTotals t;
+    for (auto v : m_volume.data) t.delivered += v;
+    for (auto v : m_carried) t.in_flight += v;
+    t.outside = m_outside;
+    t.hits = m_hit_count;
+    return t;
+  }
+
+protected:
+  void upload_site_rates(const std::vector<double>& /*rates*/) override {}
+
+  void advance(const physics::RainStepParams& params) override {
+    physics::RainStepParams p = params;
+    if (m_storm.gridded()) p.site_gain_rate = site_rates().data();
+    const physics::DropView d = view();
+    const physics::HeightFieldView h{m_heights.data.data(), m_heights.nx, m_heights.ny, m_cell_dx, m_cell_dy};
+    const physics::PrecipitationView m{m_hits.data.data(), m_volume.data.data(), m_hits.nx, m_hits.ny, m_cell_dx,
+                                       m_cell_dy};
+    const auto low = static_cast<float>(m_setup.fill_low_z);
+    physics::VolumeCount outside = 0;
+    std::uint64_t hits = 0;
+#pragma omp parallel for schedule(static) reduction(+ : outside, hits)
+    for (std::int64_t i = 0; i < d.n; ++i) {
+      d.carried[i] += physics::step_gain(d, i, p);
+      float hx = 0;
+      float hy = 0;
+      const physics::DropFate fate = physics::advance_drop(d, i, p, h, hx, hy);
+      if (fate == physics::DropFate::Flying) continue;
+      std::int64_t cell = 0;
+      if (fate == physics::DropFate::Hit && physics::matrix_cell(m, hx, hy, cell)) {
+#pragma omp atomic
+        m.hits[cell] += 1u;
+#pragma omp atomic
+        m.volume[cell] += d.carried[i];
+        ++hits;
+      } else {
+        outside += d.carried[i];
+      }
+      d.carried[i] = 0;
+      physics::respawn_drop(d, i, p, low);
+    }
+    m_outside += outside;
+    m_hit_count += hits;
+  }
+
+private:
+  physics::DropView view() {
+    return {m_x.data(), m_y.data(), m_z.data(), m_vx.data(), m_vy.data(), m_vz.data(),
+            m_carried.data(), m_setup.drop_site.data(), m_setup.drop_count()};
+  }
+
+  core::Grid<float> m_heights;
+  std::vector<float> m_x, m_y, m_z, m_vx, m_vy, m_vz;
+  std::vector<physics::VolumeCount> m_carried;
+  core::Grid<std::uint32_t> m_hits;
+  core::Grid<physics::VolumeCount> m_volume;
+  physics::VolumeTotal m_outside = 0;
+  std::uint64_t m_hit_count = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<RainModel> make_cpu_rain_model(RainSetup setup, Storm storm, const core::Grid<float>& heights,
+                                               float cell_dx, float cell_dy) {
+  return std::make_unique<CpuRainModel>(std::move(setup), std::move(storm), heights, cell_dx, cell_dy);
+}
+
+}  // namespace rainflood::rain

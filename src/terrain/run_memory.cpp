@@ -1,0 +1,44 @@
+#include "terrain/run_memory.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace rainflood::terrain {
+
+double default_particle_spacing(double cell_size_m) { return std::clamp(0.5 * cell_size_m, 0.1, 1.0); }
+
+RunMemoryEstimate estimate_run_memory(std::int64_t nx, std::int64_t ny, double dx, double dy,
+                                      const RunMemoryModel& model) {
+  RunMemoryEstimate e;
+  const double cells = static_cast<double>(nx) * static_cast<double>(ny);
+  const double area = cells * dx * dy;
+  e.particle_spacing_m = default_particle_spacing(std::sqrt(dx * dy));
+  const double s3 = std::pow(e.particle_spacing_m, 3);
+  e.particles = static_cast<std::int64_t>(std::ceil(area * model.reference_water_depth_m / s3));
+  e.drops = nx * ny;  // one birth site per DEM cell by default
+  const double c = model.carpet_cells_per_dem_cell;
+  e.carpet_cells = static_cast<std::int64_t>(cells * c * c);
+  e.bytes = static_cast<double>(e.particles) * model.bytes_per_particle +
+            static_cast<double>(e.drops) * model.bytes_per_drop + cells * model.bytes_per_dem_cell +
+            static_cast<double>(e.carpet_cells) * model.bytes_per_carpet_cell * (4.0 / 3.0);
+  return e;
+}
+
+std::uint64_t available_memory_bytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("MemAvailable:", 0) == 0) {
+      std::istringstream fields(line.substr(13));
+      std::uint64_t kib = 0;
+      fields >> kib;
+      return kib * 1024;
+    }
+  }
+  return 0;
+}
+
+}  // namespace rainflood::terrain

@@ -1,0 +1,37 @@
+#pragma once
+// How much memory a run needs, estimated from the grid alone (before any file is read in full).
+#include <cstdint>
+
+namespace rainflood::terrain {
+
+/// The assumptions behind the estimate; docs/architecture.md explains each.
+struct RunMemoryModel {
+  double reference_water_depth_m = 0.10;  ///< mean water depth over the domain the SPH must hold [m]
+  int carpet_cells_per_dem_cell = 4;      ///< per side (DESIGN.md §4, paper: 2048^2 over 512^2)
+  double bytes_per_particle = 96;         ///< SPH state, sort buffers and neighbour grid share
+  double bytes_per_drop = 32;             ///< rain drop state (position, velocity, volume)
+  double bytes_per_dem_cell = 64;         ///< terrain, mask, precipitation matrix, product accumulators
+  double bytes_per_carpet_cell = 16;      ///< height, velocity, min terrain; quadtree adds a third
+};
+
+/// Default SPH particle spacing s [m] for a DEM of the given cell size [m]: half a cell,
+/// kept within [0.1, 1] m so that the depth resolution (about s) stays useful for flood maps.
+/// Issue 4 adds the memory-budget floor on top of this.
+double default_particle_spacing(double cell_size_m);
+
+struct RunMemoryEstimate {
+  double particle_spacing_m = 0;
+  std::int64_t particles = 0;
+  std::int64_t drops = 0;
+  std::int64_t carpet_cells = 0;
+  double bytes = 0;  ///< total
+};
+
+/// @param nx,ny grid size in cells; @param dx,dy cell size [m]
+RunMemoryEstimate estimate_run_memory(std::int64_t nx, std::int64_t ny, double dx, double dy,
+                                      const RunMemoryModel& model = {});
+
+/// Memory this process may still use [bytes]: MemAvailable from /proc/meminfo (or 0 when unknown).
+std::uint64_t available_memory_bytes();
+
+}  // namespace rainflood::terrain

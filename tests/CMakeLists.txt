@@ -1,0 +1,47 @@
+# The GoogleTest suite (one executable per area) and the benchmarks in bench/.
+find_package(GTest CONFIG QUIET)
+if(NOT GTest_FOUND)
+  find_package(GTest QUIET)
+endif()
+if(NOT GTest_FOUND AND EXISTS /usr/src/googletest/CMakeLists.txt)
+  # The GPU machine ships GoogleTest as sources only.
+  add_subdirectory(/usr/src/googletest ${CMAKE_BINARY_DIR}/googletest EXCLUDE_FROM_ALL)
+  add_library(GTest::gtest_main ALIAS gtest_main)
+  add_library(GTest::gtest ALIAS gtest)
+endif()
+if(NOT TARGET GTest::gtest_main)
+  message(FATAL_ERROR "rainflood: RAINFLOOD_BUILD_TESTS=ON needs GoogleTest (libgtest-dev); "
+                      "run scripts/setup.sh or configure with -DRAINFLOOD_BUILD_TESTS=OFF")
+endif()
+include(GoogleTest)
+
+set(RAINFLOOD_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "the project's shared/ folder (real DEMs, benchmarks)")
+set(RAINFLOOD_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python with Debian's xarray, for the read-back tests")
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/test_paths.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/test_paths.hpp @ONLY)
+
+function(rainflood_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main rainflood_warnings)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+# Core and rain: no GDAL, so they build on the GPU machine too.
+rainflood_test(core_tests SOURCES core/philox_test.cpp core/storm_test.cpp core/terrain_test.cpp LIBS rainflood_core)
+rainflood_test(rain_tests SOURCES rain/rain_test.cpp rain/rain_parity_test.cpp rain/test_terrains.cpp LIBS rainflood_backends)
+
+if(RAINFLOOD_WITH_GIS)
+  rainflood_test(gis_tests
+    SOURCES gis/dem_roundtrip_test.cpp gis/geographic_test.cpp gis/writers_test.cpp gis/sample_dems_test.cpp
+            gis/storm_grid_test.cpp
+    LIBS rainflood_gis GDAL::GDAL PkgConfig::NETCDF nlohmann_json::nlohmann_json)
+  rainflood_test(cli_tests SOURCES cli/bad_input_test.cpp cli/cli_test.cpp
+    LIBS rainflood_gis GDAL::GDAL nlohmann_json::nlohmann_json)
+  foreach(t cli_tests gis_tests)
+    add_dependencies(${t} rainflood)
+    target_compile_definitions(${t} PRIVATE RAINFLOOD_EXE="$<TARGET_FILE:rainflood>")
+  endforeach()
+endif()
+
+add_subdirectory(bench)

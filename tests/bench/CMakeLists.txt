@@ -1,0 +1,5 @@
+# Benchmarks: plain programs that print throughput and ratios against a baseline run in the same
+# process. They are built with the tests but are not part of ctest (speed is never asserted).
+add_executable(rain_bench rain_bench.cpp)
+target_include_directories(rain_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
+target_link_libraries(rain_bench PRIVATE rainflood_backends rainflood_warnings)
