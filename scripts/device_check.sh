@@ -16,7 +16,7 @@ echo "== build ok"
 grep -E "tests passed|Failed|Skipped|\*\*\*" "$out/ctest.log" | head -40
 echo "== ctest rc=$rc"
 if command -v compute-sanitizer >/dev/null; then
-  compute-sanitizer --tool memcheck --leak-check none "$build/tests/rain_tests" --gtest_filter='RainParity.*:*ThinRidge/cuda' > "$out/memcheck.log" 2>&1
+  compute-sanitizer --tool memcheck "$build/tests/rain_tests" --gtest_filter='RainParity.*:*ThinRidge/cuda' > "$out/memcheck.log" 2>&1
   echo "== memcheck rc=$? $(grep -E 'ERROR SUMMARY' "$out/memcheck.log")"
   compute-sanitizer --tool racecheck "$build/tests/rain_tests" --gtest_filter='*ThinRidge/cuda' > "$out/racecheck.log" 2>&1
   echo "== racecheck rc=$? $(grep -E 'RACECHECK SUMMARY|ERROR SUMMARY' "$out/racecheck.log")"

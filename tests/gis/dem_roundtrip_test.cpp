@@ -139,3 +139,46 @@ TEST_P(DemRoundTrip, GeoTiffAndNetcdfReadBackIdentically) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Dems, DemRoundTrip, ::testing::ValuesIn(all_dems()), test_name);
+
+TEST(DemFormats, AsciiGridVrtAndScaledIntegersReadAlike) {
+  TempDir dir("formats");
+  const auto src = std::filesystem::path(RAINFLOOD_SHARED_DEMS_DIR) / "mongon_peru_aster_30m.tif";
+  const gis::Dem reference = gis::read_dem(src);
+  const auto original = test_support::gdal_open(src);
+  // ESRI ASCII grid (with the CRS in its .prj) and a VRT over the GeoTIFF.
+  for (const char* driver : {"AAIGrid", "VRT"}) {
+    SCOPED_TRACE(driver);
+    const auto out = dir / (std::string("dem.") + (std::string(driver) == "VRT" ? "vrt" : "asc"));
+    GDALDatasetUniquePtr copy(GetGDALDriverManager()->GetDriverByName(driver)->CreateCopy(
+        out.c_str(), original.get(), FALSE, nullptr, nullptr, nullptr));
+    ASSERT_TRUE(copy);
+    copy.reset();
+    const gis::Dem dem = gis::read_dem(out);
+    EXPECT_EQ(dem.info.grid.nx, reference.info.grid.nx);
+    for (int i = 0; i < 6; ++i) EXPECT_NEAR(dem.info.grid.gt[i], reference.info.grid.gt[i], 1e-6);
+    double worst = 0;
+    for (std::size_t i = 0; i < dem.elevation_on_input.size(); ++i)
+      worst = std::max(worst, std::abs(static_cast<double>(dem.elevation_on_input.data[i]) - reference.elevation_on_input.data[i]));
+    EXPECT_LT(worst, 1e-3);
+  }
+  // Int16 decimetres with scale 0.1 and offset 200 m: the reader applies both.
+  GDALDatasetUniquePtr scaled(GetGDALDriverManager()->GetDriverByName("GTiff")->Create(
+      (dir / "scaled.tif").c_str(), 4, 3, 1, GDT_Int16, nullptr));
+  double gt[6] = {500000.0, 5.0, 0.0, 5200000.0, 0.0, -5.0};
+  scaled->SetGeoTransform(gt);
+  OGRSpatialReference utm;
+  utm.importFromEPSG(32633);
+  scaled->SetSpatialRef(&utm);
+  std::vector<std::int16_t> dm = {0, 10, 25, -32768, 100, 200, 300, 400, 1, 2, 3, 4};
+  GDALRasterBand* band = scaled->GetRasterBand(1);
+  band->SetNoDataValue(-32768);
+  band->SetScale(0.1);
+  band->SetOffset(200.0);
+  ASSERT_EQ(band->RasterIO(GF_Write, 0, 0, 4, 3, dm.data(), 4, 3, GDT_Int16, 0, 0), CE_None);
+  scaled.reset();
+  const gis::Dem dem = gis::read_dem(dir / "scaled.tif");
+  EXPECT_FLOAT_EQ(dem.elevation_on_input.at(2, 0), 202.5f);
+  EXPECT_FLOAT_EQ(dem.elevation_on_input.at(3, 1), 240.0f);
+  EXPECT_TRUE(std::isnan(dem.elevation_on_input.at(3, 0)));
+  EXPECT_EQ(dem.terrain.valid.at(3, 0), 0);
+}
