@@ -44,6 +44,18 @@ __global__ void rain_step_kernel(physics::DropView d, physics::RainStepParams p,
   physics::respawn_drop(d, i, p, 0.0f);
 }
 
+/// Eq. 22 on the device: whole particles out of each cell, the remainder stays (one thread per cell).
+__global__ void drain_particles_kernel(VolumeCount* volume, std::uint32_t* births, std::int64_t cells,
+                                       VolumeCount particle_volume, unsigned long long* drained) {
+  const std::int64_t c = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x;
+  if (c >= cells) return;
+  const VolumeCount n = volume[c] / particle_volume;
+  births[c] = static_cast<std::uint32_t>(n);
+  if (n == 0) return;
+  volume[c] -= n * particle_volume;
+  atomicAdd(drained, static_cast<unsigned long long>(n * particle_volume));
+}
+
 constexpr int k_block = 256;
 
 unsigned grid_for(std::int64_t n) { return static_cast<unsigned>((n + k_block - 1) / k_block); }
@@ -97,6 +109,22 @@ public:
     return out;
   }
 
+  core::Grid<std::uint32_t> drain_particles(VolumeCount particle_volume) override {
+    const std::int64_t cells = static_cast<std::int64_t>(m_nx) * m_ny;
+    m_births.resize(static_cast<std::size_t>(cells));
+    m_drained_step.resize(1);
+    m_drained_step.zero(m_stream);
+    drain_particles_kernel<<<grid_for(cells), k_block, 0, m_stream>>>(m_volume.get(), m_births.get(), cells,
+                                                                      particle_volume, m_drained_step.get());
+    RAINFLOOD_CUDA_CHECK_LAUNCH("drain_particles_kernel");
+    core::Grid<std::uint32_t> out(m_nx, m_ny);
+    m_births.download(out.data, m_stream);
+    std::vector<unsigned long long> drained;
+    m_drained_step.download(drained, m_stream);
+    m_drained += drained[0];
+    return out;
+  }
+
   rain::DropSnapshot read_drops() override {
     rain::DropSnapshot s;
     m_x.download(s.x, m_stream);
@@ -115,6 +143,8 @@ public:
     rain::RainTotals t;
     const rain::PrecipitationMatrix matrix = read_matrix();
     for (auto v : matrix.volume.data) t.delivered += v;
+    t.delivered += m_drained;
+    t.drained = m_drained;
     for (auto v : matrix.hits.data) t.hits += v;
     t.in_flight = device_sum(m_carried);
     std::vector<unsigned long long> outside;
@@ -172,6 +202,9 @@ private:
   DeviceBuffer<VolumeCount> m_volume;
   DeviceBuffer<unsigned long long> m_outside;
   DeviceBuffer<double> m_rates;
+  DeviceBuffer<std::uint32_t> m_births;
+  DeviceBuffer<unsigned long long> m_drained_step;
+  physics::VolumeTotal m_drained = 0;
 };
 
 }  // namespace

@@ -12,14 +12,18 @@ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DRAINFLOOD_WIT
       -DRAINFLOOD_WARNINGS_AS_ERRORS=ON > "$out/configure.log" 2>&1 || { tail -40 "$out/configure.log"; exit 1; }
 cmake --build "$build" -j "$(nproc)" > "$out/build.log" 2>&1 || { grep -E "error|Error" "$out/build.log" | head -40; exit 1; }
 echo "== build ok"
-(cd "$build" && ctest --output-on-failure -j 4 > "$out/ctest.log" 2>&1); rc=$?
+# Four tests at a time, each with a quarter of the cores: OpenMP threads must not oversubscribe.
+jobs=4
+threads=$(( $(nproc) / jobs )); ((threads < 1)) && threads=1
+(cd "$build" && OMP_NUM_THREADS=$threads ctest --output-on-failure -j $jobs --timeout 300 > "$out/ctest.log" 2>&1); rc=$?
 grep -E "tests passed|Failed|Skipped|\*\*\*" "$out/ctest.log" | head -40
 echo "== ctest rc=$rc"
 if command -v compute-sanitizer >/dev/null; then
-  compute-sanitizer --tool memcheck "$build/tests/rain_tests" --gtest_filter='RainParity.*:*ThinRidge/cuda' > "$out/memcheck.log" 2>&1
+  compute-sanitizer --tool memcheck "$build/tests/rain_tests" --gtest_filter='*ThinRidge/cuda:*Drain*/cuda' > "$out/memcheck.log" 2>&1
   echo "== memcheck rc=$? $(grep -E 'ERROR SUMMARY' "$out/memcheck.log")"
   compute-sanitizer --tool racecheck "$build/tests/rain_tests" --gtest_filter='*ThinRidge/cuda' > "$out/racecheck.log" 2>&1
   echo "== racecheck rc=$? $(grep -E 'RACECHECK SUMMARY|ERROR SUMMARY' "$out/racecheck.log")"
 fi
-"$build/tests/bench/rain_bench" "$@" 2>&1 | tee "$out/rain_bench.txt"
+if [[ "${SKIP_RAIN_BENCH:-}" != 1 ]]; then "$build/tests/bench/rain_bench" "$@" 2>&1 | tee "$out/rain_bench.txt"; fi
+"$build/tests/bench/sph_bench" --max-n 1e6 --seconds 2 2>&1 | tee "$out/sph_bench.txt"
 exit $rc

@@ -5,6 +5,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 add_library(rainflood_core STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/version.cpp
+  core/csv.cpp
   terrain/terrain.cpp
   terrain/run_memory.cpp
   terrain/sample_dems.cpp
@@ -12,6 +13,12 @@ add_library(rainflood_core STATIC
   rain/rain_setup.cpp
   rain/rain_model.cpp
   rain/cpu_rain_model.cpp
+  sph/sph_config.cpp
+  sph/neighbour_grid.cpp
+  sph/cpu_solver.cpp
+  sph/births.cpp
+  sph/inflow.cpp
+  pipeline/coupling.cpp
 )
 target_include_directories(rainflood_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(rainflood_core PUBLIC RAINFLOOD_HAS_CUDA=$<BOOL:${RAINFLOOD_HAS_CUDA}>)

@@ -39,10 +39,28 @@ public:
   RainTotals totals() override {
     RainTotals t;
     for (auto v : m_volume.data) t.delivered += v;
+    t.delivered += m_drained;
+    t.drained = m_drained;
     for (auto v : m_carried) t.in_flight += v;
     t.outside = m_outside;
     t.hits = m_hit_count;
     return t;
+  }
+
+  core::Grid<std::uint32_t> drain_particles(physics::VolumeCount particle_volume) override {
+    core::Grid<std::uint32_t> births(m_volume.nx, m_volume.ny, 0);
+    std::uint64_t drained = 0;  // one step's drain is far below 2^64 counts (1.8e7 m^3)
+    const auto cells = static_cast<std::int64_t>(m_volume.size());
+#pragma omp parallel for schedule(static) reduction(+ : drained)
+    for (std::int64_t c = 0; c < cells; ++c) {
+      const physics::VolumeCount n = m_volume.data[c] / particle_volume;
+      if (n == 0) continue;
+      m_volume.data[c] -= n * particle_volume;
+      births.data[c] = static_cast<std::uint32_t>(n);
+      drained += n * particle_volume;
+    }
+    m_drained += drained;
+    return births;
   }
 
 protected:
@@ -94,6 +112,7 @@ private:
   core::Grid<std::uint32_t> m_hits;
   core::Grid<physics::VolumeCount> m_volume;
   physics::VolumeTotal m_outside = 0;
+  physics::VolumeTotal m_drained = 0;
   std::uint64_t m_hit_count = 0;
 };
 

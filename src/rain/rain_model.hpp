@@ -17,6 +17,7 @@ namespace rainflood::rain {
 /// Water volume bookkeeping in exact counts (physics::k_volume_unit_m3 each).
 struct RainTotals {
   physics::VolumeTotal delivered = 0;   ///< hits so far (in the matrix now, or drained from it)
+  physics::VolumeTotal drained = 0;     ///< the part of `delivered` taken out as SPH particles
   physics::VolumeTotal in_flight = 0;   ///< carried by drops still falling
   physics::VolumeTotal outside = 0;     ///< fell outside the domain (sideways, or onto nodata)
   std::uint64_t hits = 0;
@@ -53,6 +54,10 @@ public:
   [[nodiscard]] virtual PrecipitationMatrix read_matrix() = 0;
   [[nodiscard]] virtual DropSnapshot read_drops() = 0;
   [[nodiscard]] virtual RainTotals totals() = 0;
+  /// Takes whole SPH particles out of the matrix (paper eq. 22 with K = particle_volume / volume per
+  /// hit, DESIGN.md §6): per cell floor(volume / particle_volume) births; the remainder stays.
+  /// @return births per cell on the terrain grid
+  [[nodiscard]] virtual core::Grid<std::uint32_t> drain_particles(physics::VolumeCount particle_volume) = 0;
   /// Waits until every step issued so far is done (GPU backends run asynchronously).
   virtual void synchronize() {}
 

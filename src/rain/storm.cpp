@@ -6,6 +6,7 @@
 #include <limits>
 #include <sstream>
 
+#include "core/csv.hpp"
 #include "core/error.hpp"
 
 namespace rainflood::rain {
@@ -79,41 +80,9 @@ double Hyetograph::next_breakpoint(double t) const {
 }
 
 Hyetograph read_hyetograph_csv(const std::filesystem::path& path, Interpolation interpolation) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError("rain.hyetograph: '" + path.string() + "': cannot open the file");
   std::vector<HyetographPoint> points;
-  std::string line;
-  int line_no = 0;
-  bool header_seen = false;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
-    if (!header_seen) {
-      header_seen = true;
-      if (line.find_first_not_of("0123456789.+-eE, \t") != std::string::npos) continue;  // a header line
-    }
-    std::replace(line.begin(), line.end(), ';', ',');
-    std::istringstream fields(line);
-    std::string a;
-    std::string b;
-    if (!std::getline(fields, a, ',') || !std::getline(fields, b, ','))
-      throw ConfigError("rain.hyetograph: '" + path.string() + "' line " + std::to_string(line_no) + ": '" + line +
-                        "'; expected time_s,intensity_mm_h");
-    try {
-      std::size_t used_a = 0;
-      std::size_t used_b = 0;
-      const double t = std::stod(a, &used_a);
-      const double v = std::stod(b, &used_b);
-      points.push_back({t, v});
-    } catch (const std::exception&) {
-      throw ConfigError("rain.hyetograph: '" + path.string() + "' line " + std::to_string(line_no) + ": '" + line +
-                        "' is not two numbers; expected time_s,intensity_mm_h");
-    }
-  }
-  if (points.size() < 2)
-    throw ConfigError("rain.hyetograph: '" + path.string() + "': " + std::to_string(points.size()) +
-                      " data rows; expected at least 2 (the last one ends the storm)");
+  for (const auto& row : core::read_two_column_csv(path, "rain.hyetograph", "time_s,intensity_mm_h"))
+    points.push_back({row[0], row[1]});
   return Hyetograph(std::move(points), interpolation, "rain.hyetograph: '" + path.string() + "'");
 }
 

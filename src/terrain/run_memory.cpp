@@ -11,11 +11,11 @@ namespace rainflood::terrain {
 double default_particle_spacing(double cell_size_m) { return std::clamp(0.5 * cell_size_m, 0.1, 1.0); }
 
 RunMemoryEstimate estimate_run_memory(std::int64_t nx, std::int64_t ny, double dx, double dy,
-                                      const RunMemoryModel& model) {
+                                      const RunMemoryModel& model, double spacing_m) {
   RunMemoryEstimate e;
   const double cells = static_cast<double>(nx) * static_cast<double>(ny);
   const double area = cells * dx * dy;
-  e.particle_spacing_m = default_particle_spacing(std::sqrt(dx * dy));
+  e.particle_spacing_m = spacing_m > 0 ? spacing_m : default_particle_spacing(std::sqrt(dx * dy));
   const double s3 = std::pow(e.particle_spacing_m, 3);
   e.particles = static_cast<std::int64_t>(std::ceil(area * model.reference_water_depth_m / s3));
   e.drops = nx * ny;  // one birth site per DEM cell by default
@@ -25,6 +25,14 @@ RunMemoryEstimate estimate_run_memory(std::int64_t nx, std::int64_t ny, double d
             static_cast<double>(e.drops) * model.bytes_per_drop + cells * model.bytes_per_dem_cell +
             static_cast<double>(e.carpet_cells) * model.bytes_per_carpet_cell * (4.0 / 3.0);
   return e;
+}
+
+double particle_spacing_within_budget(std::int64_t nx, std::int64_t ny, double dx, double dy, double budget_bytes,
+                                      const RunMemoryModel& model) {
+  double s = default_particle_spacing(std::sqrt(dx * dy));
+  // Coarsen by 10 % steps until the run fits; the grids alone may not fit, so stop at 100 m.
+  while (s < 100.0 && estimate_run_memory(nx, ny, dx, dy, model, s).bytes > budget_bytes) s *= 1.1;
+  return s;
 }
 
 std::uint64_t available_memory_bytes() {

@@ -16,7 +16,7 @@ struct RunMemoryModel {
 
 /// Default SPH particle spacing s [m] for a DEM of the given cell size [m]: half a cell,
 /// kept within [0.1, 1] m so that the depth resolution (about s) stays useful for flood maps.
-/// Issue 4 adds the memory-budget floor on top of this.
+/// particle_spacing_within_budget adds the memory-budget floor on top of this.
 double default_particle_spacing(double cell_size_m);
 
 struct RunMemoryEstimate {
@@ -27,8 +27,14 @@ struct RunMemoryEstimate {
   double bytes = 0;  ///< total
 };
 
-/// @param nx,ny grid size in cells; @param dx,dy cell size [m]
+/// @param nx,ny grid size in cells; @param dx,dy cell size [m]; @param spacing_m particle spacing
+/// [m], 0 = default_particle_spacing
 RunMemoryEstimate estimate_run_memory(std::int64_t nx, std::int64_t ny, double dx, double dy,
+                                      const RunMemoryModel& model = {}, double spacing_m = 0);
+
+/// The default particle spacing [m] coarsened (in 10 % steps) until the run's estimate fits within
+/// budget_bytes: the sph.spacing_m = 0 default of a run.
+double particle_spacing_within_budget(std::int64_t nx, std::int64_t ny, double dx, double dy, double budget_bytes,
                                       const RunMemoryModel& model = {});
 
 /// Memory this process may still use [bytes]: MemAvailable from /proc/meminfo (or 0 when unknown).

@@ -27,6 +27,17 @@ TEST(RunMemory, ScalesWithAreaAndSpacing) {
   EXPECT_NEAR(b.bytes / a.bytes, 4.0, 1e-9);
 }
 
+TEST(RunMemory, DefaultSpacingCoarsensToFitTheBudget) {
+  // 2000 x 2000 cells of 1 m: at s = 0.5 m the particles need 3.2e6 x 96 B = 0.31 GB of the total.
+  const auto full = terrain::estimate_run_memory(2000, 2000, 1.0, 1.0);
+  EXPECT_DOUBLE_EQ(terrain::particle_spacing_within_budget(2000, 2000, 1.0, 1.0, 2.0 * full.bytes), 0.5);
+  const double budget = full.bytes - 0.15e9;  // room for half of those particles
+  const double s = terrain::particle_spacing_within_budget(2000, 2000, 1.0, 1.0, budget);
+  EXPECT_GT(s, 0.5);
+  EXPECT_LE(terrain::estimate_run_memory(2000, 2000, 1.0, 1.0, {}, s).bytes, budget);
+  EXPECT_GT(terrain::estimate_run_memory(2000, 2000, 1.0, 1.0, {}, s / 1.1).bytes, budget) << "the coarsest needed, no more";
+}
+
 TEST(SampleDems, HaveClosedDepressions) {
   // A closed depression: a cell lower than every cell on a ring around it.
   for (const auto& s : terrain::make_sample_dems()) {

@@ -206,6 +206,32 @@ TEST_P(RainBackend, DropsLeavingSidewaysAreBookedOutside) {
   EXPECT_NEAR(totals.released_m3() / (40.0 / 3.6e6 * 400.0 * 120.0), 1.0, 1e-6);
 }
 
+TEST_P(RainBackend, DrainTakesWholeParticlesAndKeepsTheRemainder) {
+  // Paper eq. 22 with K from the volumes: births = floor(volume / V) per cell, the rest stays.
+  const auto t = flat_terrain(20, 20, 2.0);
+  rain::Storm storm;
+  storm.uniform = rain::Hyetograph::constant(200.0, 0.0, 300.0);
+  std::string why;
+  auto m = make_model(GetParam(), t, {}, {}, storm, why);
+  if (!m) GTEST_SKIP() << why;
+  run_until(*m, 120.0, 0.1);
+  const rain::PrecipitationMatrix before = m->read_matrix();
+  const rain::RainTotals totals_before = m->totals();
+  const physics::VolumeCount v = 10000000000ull;  // 0.01 m^3 (cells hold about 0.027 m^3 by now)
+  const core::Grid<std::uint32_t> births = m->drain_particles(v);
+  const rain::PrecipitationMatrix after = m->read_matrix();
+  std::uint64_t total_births = 0;
+  for (std::size_t c = 0; c < births.size(); ++c) {
+    ASSERT_EQ(births.data[c], before.volume.data[c] / v) << "cell " << c;
+    ASSERT_EQ(after.volume.data[c], before.volume.data[c] % v) << "cell " << c;
+    total_births += births.data[c];
+  }
+  EXPECT_GT(total_births, 0u);
+  const rain::RainTotals totals_after = m->totals();
+  EXPECT_TRUE(totals_after.delivered == totals_before.delivered) << "draining moves water, it does not add or lose it";
+  EXPECT_TRUE(totals_after.drained == totals_before.drained + static_cast<physics::VolumeTotal>(total_births) * v);
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, RainBackend, ::testing::Values(Backend::Cpu, Backend::Cuda), backend_label);
 
 TEST(RainDeterminism, SameSeedSameMatrixAnyThreadCount) {

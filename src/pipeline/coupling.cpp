@@ -1,0 +1,106 @@
+#include "pipeline/coupling.hpp"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "sph/births.hpp"
+
+namespace rainflood::pipeline {
+
+namespace {
+__extension__ typedef __int128 SignedTotal;
+SignedTotal signed_error(const WaterBalance& b) {
+  const auto have = static_cast<SignedTotal>(b.held + b.matrix_remainder + b.inflow_remainder + b.outflow);
+  const auto given = static_cast<SignedTotal>(b.rain_delivered + b.inflow_delivered);
+  return have - given;
+}
+}  // namespace
+
+double WaterBalance::error_m3() const { return static_cast<double>(signed_error(*this)) * physics::k_volume_unit_m3; }
+bool WaterBalance::closes() const { return signed_error(*this) == 0; }
+
+Coupling::Coupling(const terrain::Terrain& terrain, std::unique_ptr<rain::RainModel> rain,
+                   std::unique_ptr<sph::Solver> sph, sph::InflowSet inflows, std::uint64_t seed)
+    : m_terrain(terrain),
+      m_rain(std::move(rain)),
+      m_sph(std::move(sph)),
+      m_inflows(std::move(inflows)),
+      m_seed(seed),
+      m_bed(sph::bed_elevations(terrain, m_sph->datum())) {
+  m_surface = core::Grid<float>(terrain.nx(), terrain.ny(), std::numeric_limits<float>::quiet_NaN());
+  for (std::size_t c = 0; c < m_surface.size(); ++c)
+    if (terrain.valid.data[c]) m_surface.data[c] = terrain.elevation.data[c];
+}
+
+CoupledStep Coupling::step(double dt) {
+  if (m_rain) m_rain->step(dt);
+  m_time += dt;
+  m_last = CoupledStep{};
+  const double lag = m_time - m_sph->time();
+  // Step the SPH now if waiting one more rain step would exceed its stable step (DESIGN.md §1).
+  if (lag + dt > m_sph->stable_dt()) catch_up();
+  const WaterBalance b = balance();
+  if (!b.closes()) {
+    std::ostringstream msg;
+    msg << "water balance: " << b.error_m3() << " m^3 unaccounted for at t = " << m_time << " s";
+    throw Error(msg.str());
+  }
+  return m_last;
+}
+
+void Coupling::catch_up() {
+  const sph::SphRun& run = m_sph->run();
+  const core::Grid<float> top = m_sph->column_top();
+  sph::ParticleBatch batch;
+  ++m_births_step;
+  if (m_rain) {
+    const core::Grid<std::uint32_t> births = m_rain->drain_particles(run.particle_volume);
+    batch = sph::place_births(births, m_bed, top, m_sph->datum(), m_terrain.dx, m_terrain.dy, run.spacing_m, m_seed,
+                              m_births_step);
+  }
+  const sph::BirthContext where{&m_bed, &top, m_sph->datum(), m_terrain.dx, m_terrain.dy, run.spacing_m, m_seed,
+                                m_births_step};
+  m_inflows.advance(m_time, where, batch);
+  m_last.births = static_cast<std::int64_t>(batch.size());
+  m_born += m_last.births;
+  if (batch.size()) m_sph->add_particles(batch);
+
+  const double lag = m_time - m_sph->time();
+  const double stable = m_sph->stable_dt();
+  const int n = std::max(1, static_cast<int>(std::ceil(lag / stable - 1e-9)));
+  const double sub = lag / n;
+  for (int k = 0; k < n; ++k) m_last.retries += m_sph->step(sub).retries;
+  m_last.sph_substeps = n;
+  m_last.sph_dt = sub;
+
+  if (m_rain) {
+    const core::Grid<float> water = m_sph->column_top();
+    for (std::size_t c = 0; c < m_surface.size(); ++c) {
+      if (!m_terrain.valid.data[c]) continue;
+      const float ground = m_terrain.elevation.data[c];
+      m_surface.data[c] = std::isnan(water.data[c]) ? ground : std::max(ground, water.data[c]);
+    }
+    m_rain->set_height_field(m_surface);
+  }
+}
+
+WaterBalance Coupling::balance() {
+  WaterBalance b;
+  const physics::VolumeTotal v = m_sph->run().particle_volume;
+  if (m_rain) {
+    const rain::RainTotals t = m_rain->totals();
+    b.rain_delivered = t.delivered;
+    b.rain_in_flight = t.in_flight;
+    b.rain_outside = t.outside;
+    b.matrix_remainder = t.delivered - t.drained;
+  }
+  b.inflow_delivered = m_inflows.delivered();
+  b.inflow_remainder = m_inflows.remainder();
+  b.held = static_cast<physics::VolumeTotal>(m_sph->particle_count()) * v;
+  b.outflow = static_cast<physics::VolumeTotal>(m_sph->outflow_count()) * v;
+  return b;
+}
+
+}  // namespace rainflood::pipeline

@@ -1,0 +1,74 @@
+#pragma once
+// The paper's loop (Fig. 3, DESIGN.md §1): rain step, SPH births from the precipitation matrix and
+// the inflow sources, SPH sub-steps, and the water surface handed back to the rain's collision test.
+// The water balance is checked after every step, exactly, in integer volume counts.
+#include <cstdint>
+#include <memory>
+
+#include "physics/volume_units.hpp"
+#include "rain/rain_model.hpp"
+#include "sph/inflow.hpp"
+#include "sph/solver.hpp"
+#include "terrain/terrain.hpp"
+
+namespace rainflood::pipeline {
+
+/// Every volume of the run [counts of 1e-12 m^3]; to_m3() converts.
+struct WaterBalance {
+  physics::VolumeTotal rain_delivered = 0;    ///< reached the ground or the water
+  physics::VolumeTotal rain_in_flight = 0;
+  physics::VolumeTotal rain_outside = 0;      ///< fell outside the domain
+  physics::VolumeTotal inflow_delivered = 0;
+  physics::VolumeTotal held = 0;              ///< particles x V
+  physics::VolumeTotal matrix_remainder = 0;  ///< rain not yet a whole particle
+  physics::VolumeTotal inflow_remainder = 0;
+  physics::VolumeTotal outflow = 0;           ///< particles that left x V
+  /// (held + remainders + outflow) - (rain delivered + inflow delivered): zero when nothing is lost.
+  [[nodiscard]] double error_m3() const;
+  [[nodiscard]] bool closes() const;
+};
+
+/// What one coupled step did.
+struct CoupledStep {
+  int sph_substeps = 0;   ///< 0 when the SPH waits for a later rain step (paper: every m steps)
+  double sph_dt = 0;      ///< [s] of each sub-step
+  std::int64_t births = 0;
+  int retries = 0;
+};
+
+class Coupling {
+public:
+  /// @param rain may be null (inflow only); @param sph the solver on `terrain`
+  Coupling(const terrain::Terrain& terrain, std::unique_ptr<rain::RainModel> rain, std::unique_ptr<sph::Solver> sph,
+           sph::InflowSet inflows, std::uint64_t seed);
+
+  /// Advances the rain by dt [s] (dt <= rain->max_step(dt)), then brings the SPH up to the same time
+  /// when its stable step demands it. Throws Error when the water balance does not close.
+  CoupledStep step(double dt);
+  [[nodiscard]] WaterBalance balance();
+  [[nodiscard]] double time() const { return m_time; }
+  [[nodiscard]] sph::Solver& sph() { return *m_sph; }
+  [[nodiscard]] rain::RainModel* rain() { return m_rain.get(); }
+  [[nodiscard]] const sph::InflowSet& inflows() const { return m_inflows; }
+  /// Particles born so far (rain and inflow).
+  [[nodiscard]] std::int64_t births() const { return m_born; }
+  /// The collision height field last given to the rain: max(terrain, water top), NaN at nodata.
+  [[nodiscard]] const core::Grid<float>& surface() const { return m_surface; }
+
+private:
+  void catch_up();
+
+  const terrain::Terrain& m_terrain;
+  std::unique_ptr<rain::RainModel> m_rain;
+  std::unique_ptr<sph::Solver> m_sph;
+  sph::InflowSet m_inflows;
+  std::uint64_t m_seed;
+  core::Grid<float> m_bed;      ///< above the solver datum
+  core::Grid<float> m_surface;  ///< absolute [m]
+  double m_time = 0;
+  std::uint32_t m_births_step = 0;
+  std::int64_t m_born = 0;
+  CoupledStep m_last;
+};
+
+}  // namespace rainflood::pipeline

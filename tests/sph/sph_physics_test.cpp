@@ -1,0 +1,265 @@
+// The SPH solver's physics on the CPU backend: a lake at rest (flat surface, hydrostatic pressure),
+// the Ritter dam break, Manning friction against its analytic decay, surface tension (paper Fig. 8),
+// stability handling and determinism.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "physics/sph_kernel.hpp"
+#include "sph/neighbour_grid.hpp"
+#include "sph/solver.hpp"
+#include "sph_scenes.hpp"
+
+using namespace rainflood;
+using test_support::column_tops;
+using test_support::fill_lattice;
+using test_support::run_solver;
+using test_support::shaped_terrain;
+using test_support::test_config;
+
+namespace {
+
+/// A bowl: z = 100 m + a r^2 around the centre of a square of side n * cell.
+terrain::Terrain bowl(int n, double cell, double a) {
+  const double c = 0.5 * n * cell;
+  return shaped_terrain(n, n, cell, [=](double x, double y) { return 100.0 + a * ((x - c) * (x - c) + (y - c) * (y - c)); });
+}
+
+double kinetic_energy(const sph::ParticleSnapshot& s) {
+  double e = 0;
+  const auto& p = s.particles;
+  for (std::size_t i = 0; i < p.size(); ++i) e += 0.5 * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+  return e;
+}
+
+/// The front of the connected water: the furthest x of a particle with at least 3 others within h
+/// (a lone droplet thrown ahead is spray, not the front).
+double fluid_front(const sph::ParticleSnapshot& snap, double h) {
+  const auto& p = snap.particles;
+  double front = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.x[i] <= front) continue;
+    int near = 0;
+    for (std::size_t j = 0; j < p.size() && near < 4; ++j) {
+      const double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+      if (dx * dx + dy * dy + dz * dz < h * h) ++near;
+    }
+    if (near >= 4) front = p.x[i];  // itself and 3 others
+  }
+  return front;
+}
+
+}  // namespace
+
+TEST(SphLake, ABowlSettlesFlatWithHydrostaticPressure) {
+  const double s = 0.08;
+  const terrain::Terrain t = bowl(15, 0.2, 0.35);  // 3 m across, rim 0.79 m above the bottom
+  auto solver = sph::make_cpu_solver(t, test_config(s, 0.6));
+  const double level = 0.7;  // above the lowest bed centre: the shore is 1.41 m from the centre
+  solver->add_particles(fill_lattice(t, solver->datum(), s, level, 0, 3, 0, 3));
+  const auto n0 = solver->particle_count();
+  ASSERT_GT(n0, 3000);
+  // Relax the lattice (damped) for 2 s, then run free: the lake must stay at rest on its own.
+  while (solver->time() < 2.0) {
+    solver->step(std::min(solver->stable_dt(), 0.01));
+    solver->scale_velocities(0.99f);
+  }
+  run_solver(*solver, 3.0);
+  // Then sample for 1 s, as gauges would: column tops and pressure probes, averaged over 20 samples.
+  int cols = 0;
+  std::vector<double> mean_tops;
+  const std::vector<double> probe_depths = {0.1, 0.2, 0.3, 0.35, 0.4, 0.45, 0.5};
+  std::vector<double> probe_p(probe_depths.size(), 0.0);
+  double ke = 0;
+  const int samples = 20;
+  const physics::SphKernel kernel = physics::make_sph_kernel(static_cast<float>(2 * s));
+  for (int k = 0; k < samples; ++k) {
+    run_solver(*solver, 3.0 + 0.05 * (k + 1));
+    const sph::ParticleSnapshot snap = solver->read_particles();
+    ke += kinetic_energy(snap) / static_cast<double>(n0) / samples;
+    const auto tops = column_tops(snap, s, 2 * s, 3.0, 3.0, cols);
+    if (mean_tops.empty()) mean_tops.assign(tops.size(), 0.0);
+    for (std::size_t c = 0; c < tops.size(); ++c) mean_tops[c] += tops[c] / samples;
+    // Shepard-interpolated pressure at probes below the centre's surface (sum V p W / sum V W).
+    const double surface_here = tops[static_cast<std::size_t>((cols / 2) * cols + cols / 2)];
+    const auto& p = snap.particles;
+    for (std::size_t q = 0; q < probe_depths.size(); ++q) {
+      const double pz = surface_here - probe_depths[q];
+      double num = 0, den = 0;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const double r2 = std::pow(p.x[i] - 1.5, 2) + std::pow(p.y[i] - 1.5, 2) + std::pow(p.z[i] - pz, 2);
+        const double w = physics::poly6_w(kernel, static_cast<float>(r2)) / snap.density[i];
+        num += w * snap.pressure[i];
+        den += w;
+      }
+      probe_p[q] += num / den / samples;
+    }
+  }
+  ASSERT_EQ(solver->particle_count(), n0);
+  EXPECT_LT(ke, 0.01 * 9.81 * s) << "still moving: mean |v|^2/2 = " << ke << " J/kg";
+
+  // Flat surface: the mean top of every column of 2 s at least 2 s deep (from the bowl's shape).
+  double lo = 1e9, hi = -1e9;
+  for (int cy = 0; cy < cols; ++cy)
+    for (int cx = 0; cx < cols; ++cx) {
+      const double r2 = std::pow((cx + 0.5) * 2 * s - 1.5, 2) + std::pow((cy + 0.5) * 2 * s - 1.5, 2);
+      if (0.35 * r2 > level - 2 * s) continue;
+      lo = std::min(lo, mean_tops[static_cast<std::size_t>(cy * cols + cx)]);
+      hi = std::max(hi, mean_tops[static_cast<std::size_t>(cy * cols + cx)]);
+    }
+  std::printf("lake: %lld particles, surface %.3f m, spread %.4f m (s/2 = %.3f), mean ke %.2e J/kg\n",
+              static_cast<long long>(n0), 0.5 * (lo + hi), hi - lo, s / 2, ke);
+  EXPECT_LT(hi - lo, s / 2);
+
+  // Hydrostatic pressure below the surface. Within h = 2 s of the free surface the kernel support is
+  // cut and SPH overestimates the pressure, as it does within h of the bed (printed, not asserted:
+  // docs/sph.md); between, 10 %.
+  for (std::size_t q = 0; q < probe_depths.size(); ++q) {
+    const double expected = 1000.0 * 9.81 * probe_depths[q];
+    std::printf("lake: depth %.2f m: p = %.0f Pa, rho g d = %.0f Pa (%+.1f %%)\n", probe_depths[q], probe_p[q], expected,
+                100.0 * (probe_p[q] - expected) / expected);
+    if (probe_depths[q] >= 4 * s && probe_depths[q] <= 0.45) {  // 2 h below the surface, h above the bed
+      EXPECT_NEAR(probe_p[q], expected, 0.1 * expected) << "depth " << probe_depths[q];
+    }
+  }
+}
+
+TEST(SphDamBreak, FrontFollowsRitterOnAFlatDryBed) {
+  // A quasi-2-D channel: 3 m long, 4 s wide, walls on every side, frictionless bed.
+  const double s = 0.02;
+  const double depth = 0.3;
+  const double dam = 0.6;
+  const terrain::Terrain t = shaped_terrain(100, 2, 0.05, [](double, double) { return 50.0; });
+  sph::SphConfig cfg = test_config(s, depth);
+  cfg.expected_speed_m_s = 2.0 * std::sqrt(9.81 * depth);
+  cfg.artificial_viscosity = 0.001;  // Ritter's solution is inviscid
+  auto solver = sph::make_cpu_solver(t, cfg);
+  solver->add_particles(fill_lattice(t, solver->datum(), s, depth, 0, dam, 0, 0.1));
+  const double c0 = std::sqrt(9.81 * depth);
+  for (const double when : {0.25, 0.45, 0.6, 0.8, 1.0}) {
+    run_solver(*solver, when);
+    const auto snap = solver->read_particles();
+    const double front = fluid_front(snap, 2 * s);
+    const double ritter = 2.0 * c0 * when;  // distance travelled from the dam
+    const double travelled = front - dam;
+    std::printf("dam break: t = %.2f s  front travelled %.3f m, Ritter %.3f m (%+.1f %%)\n", when, travelled, ritter,
+                100.0 * (travelled - ritter) / ritter);
+    // Ritter's dam vanishes at once; a real (and an SPH) column first has to accelerate, so the front
+    // lags at first (printed). From t sqrt(g/H) > 3 on it must be within 10 %.
+    if (when * std::sqrt(9.81 / depth) > 3.0) {
+      EXPECT_NEAR(travelled, ritter, 0.1 * ritter) << "t = " << when;
+    }
+  }
+}
+
+TEST(SphFriction, ManningSlowsASlidingParticleAsTheAnalyticDecayAndNeverReverses) {
+  // One particle on a flat bed (no neighbours: no pressure, no viscosity): du/dt = -g n^2 u^2 / s^(4/3)
+  // for a layer of depth s, so u(t) = u0 / (1 + k u0 t), k = g n^2 / s^(4/3).
+  const double s = 0.1;
+  const terrain::Terrain t = shaped_terrain(200, 4, 0.5, [](double, double) { return 10.0; });
+  sph::SphConfig cfg = test_config(s, 0.5);
+  cfg.manning_n = 0.05;
+  auto solver = sph::make_cpu_solver(t, cfg);
+  sph::ParticleBatch b;
+  const float u0 = 3.0f;
+  b.push(1.0f, 1.0f, static_cast<float>(0.5 * s), u0, 0.0f, 0.0f);
+  solver->add_particles(b);
+  const double k = 9.81 * 0.05 * 0.05 / std::pow(s, 4.0 / 3.0);
+  double last = u0;
+  for (double when = 0.5; when <= 4.0; when += 0.5) {
+    run_solver(*solver, when, 0.002);
+    const float u = solver->read_particles().particles.vx[0];
+    const double expected = u0 / (1.0 + k * u0 * when);
+    EXPECT_NEAR(u, expected, 0.03 * expected) << "t = " << when;
+    EXPECT_GT(u, 0.0f) << "friction reversed the flow";
+    EXPECT_LE(u, last);
+    last = u;
+  }
+}
+
+TEST(SphSurfaceTension, KeepsFewerParticlesIsolated) {
+  // A cube of water dropped onto a flat bed (paper Fig. 8): count the particles with no neighbour
+  // within h after the splash, with the colour-field surface tension off and on.
+  auto isolated_after_splash = [](bool tension) {
+    const double s = 0.02;
+    const terrain::Terrain t = shaped_terrain(40, 40, 0.05, [](double, double) { return 0.0; });
+    sph::SphConfig cfg = test_config(s, 0.3);
+    cfg.expected_speed_m_s = 2.5;
+    cfg.surface_tension = tension;
+    cfg.sigma_n_m = 2.0;  // exaggerated, as in animation: at 2 cm spacing 0.0728 N/m is invisible
+    auto solver = sph::make_cpu_solver(t, cfg);
+    sph::ParticleBatch cube;
+    for (double z = 0.25; z < 0.45; z += s)
+      for (double y = 0.9; y < 1.1; y += s)
+        for (double x = 0.9; x < 1.1; x += s) cube.push(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+    solver->add_particles(cube);
+    run_solver(*solver, 0.6);
+    const auto snap = solver->read_particles();
+    const auto& p = snap.particles;
+    const double h2 = 4 * s * s;
+    int lonely = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      bool any = false;
+      for (std::size_t j = 0; j < p.size() && !any; ++j) {
+        const double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+        any = j != i && dx * dx + dy * dy + dz * dz < h2;
+      }
+      lonely += any ? 0 : 1;
+    }
+    return lonely;
+  };
+  const int off = isolated_after_splash(false);
+  const int on = isolated_after_splash(true);
+  std::printf("surface tension: isolated particles after the splash: off %d, on %d\n", off, on);
+  EXPECT_GT(off, 0) << "the splash must throw droplets for the comparison to mean anything";
+  EXPECT_LT(on, off);
+}
+
+TEST(SphStability, ARunawayParticleIsRetriedThenReportedWithTimeAndPlace) {
+  const terrain::Terrain t = shaped_terrain(10, 10, 1.0, [](double, double) { return 5.0; });
+  auto solver = sph::make_cpu_solver(t, test_config(0.2, 0.5));
+  sph::ParticleBatch b = fill_lattice(t, solver->datum(), 0.2, 0.4, 2, 4, 2, 4);
+  b.push(7.5f, 3.5f, 0.3f, 1e6f, 0.0f, 0.0f);  // far faster than the runaway speed (2 c)
+  solver->add_particles(b);
+  const auto before = solver->read_particles();
+  try {
+    (void)solver->step(1e-3);
+    FAIL() << "a runaway particle must stop the run";
+  } catch (const sph::NumericalError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("t = 0.001 s"), std::string::npos) << what;
+    EXPECT_NE(what.find("x = 7.5 m"), std::string::npos) << what;
+    EXPECT_NE(what.find("terrain cell 7, 3"), std::string::npos) << what;
+    EXPECT_NE(what.find("retrying"), std::string::npos) << what;
+  }
+  // The state is the one before the failed step: nothing non-finite is left behind.
+  const auto after = solver->read_particles();
+  EXPECT_EQ(after.particles.size(), before.particles.size());
+  for (std::size_t i = 0; i < after.particles.size(); ++i) ASSERT_TRUE(std::isfinite(after.particles.x[i] + after.particles.vx[i]));
+  EXPECT_EQ(solver->time(), 0.0);
+}
+
+TEST(SphDeterminism, SameSceneGivesIdenticalParticlesOnAnyThreadCount) {
+  auto run = [](int threads) {
+    const int saved = omp_get_max_threads();
+    omp_set_num_threads(threads);
+    const terrain::Terrain t = shaped_terrain(40, 4, 0.05, [](double x, double) { return 1.0 - 0.1 * x; });
+    auto solver = sph::make_cpu_solver(t, test_config(0.02, 0.2));
+    solver->add_particles(fill_lattice(t, solver->datum(), 0.02, 0.35, 0, 0.5, 0, 0.2));
+    run_solver(*solver, 0.2);
+    omp_set_num_threads(saved);
+    return solver->read_particles();
+  };
+  const auto a = run(2);
+  const auto b = run(2);
+  const auto c = run(1);
+  ASSERT_GT(a.particles.size(), 500u);
+  EXPECT_EQ(a.particles.x, b.particles.x);
+  EXPECT_EQ(a.particles.z, b.particles.z);
+  EXPECT_EQ(a.particles.vx, b.particles.vx);
+  EXPECT_EQ(a.particles.x, c.particles.x);
+  EXPECT_EQ(a.particles.vz, c.particles.vz);
+}
