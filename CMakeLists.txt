@@ -86,10 +86,13 @@ if(RAINFLOOD_WITH_GIS)
   find_package(CLI11 CONFIG QUIET)
   find_package(fmt QUIET)
   find_package(nlohmann_json 3.10 QUIET)
-  if(NOT GDAL_FOUND OR NOT NETCDF_FOUND OR NOT CLI11_FOUND OR NOT fmt_FOUND OR NOT nlohmann_json_FOUND)
+  find_package(tomlplusplus 3 CONFIG QUIET)
+  if(NOT GDAL_FOUND OR NOT NETCDF_FOUND OR NOT CLI11_FOUND OR NOT fmt_FOUND OR NOT nlohmann_json_FOUND
+     OR NOT tomlplusplus_FOUND)
     message(FATAL_ERROR "rainflood: RAINFLOOD_WITH_GIS=ON needs GDAL >= 3.4 (found: ${GDAL_FOUND}), netCDF-C "
-                        "(${NETCDF_FOUND}), CLI11 (${CLI11_FOUND}), fmt (${fmt_FOUND}) and nlohmann-json "
-                        "(${nlohmann_json_FOUND}); run scripts/setup.sh, or configure with -DRAINFLOOD_WITH_GIS=OFF")
+                        "(${NETCDF_FOUND}), CLI11 (${CLI11_FOUND}), fmt (${fmt_FOUND}), nlohmann-json "
+                        "(${nlohmann_json_FOUND}) and toml++ (${tomlplusplus_FOUND}); run scripts/setup.sh, "
+                        "or configure with -DRAINFLOOD_WITH_GIS=OFF")
   endif()
 endif()
 

@@ -203,6 +203,23 @@ void NetcdfSeriesWriter::write_static(const std::string& name, const core::Grid<
   nc.close();
 }
 
+NetcdfSeriesWriter::NetcdfSeriesWriter(std::filesystem::path path, const core::GeoGrid& grid,
+                                       std::vector<NetcdfVariable> variables, NetcdfOptions options, std::size_t slices,
+                                       double last_time_s)
+    : m_path(std::move(path)), m_grid(grid), m_variables(std::move(variables)), m_options(std::move(options)),
+      m_slices(slices), m_last_time(last_time_s) {
+  NcFile nc(m_path, false);
+  int time_dim = 0;
+  nc.check(nc_inq_dimid(nc.id(), "time", &time_dim), "find the time dimension");
+  size_t have = 0;
+  nc.check(nc_inq_dimlen(nc.id(), time_dim, &have), "read the time dimension");
+  nc.close();
+  if (have < slices)
+    throw IoError("gis::netcdf: '" + m_path.string() + "' holds " + std::to_string(have) + " time slices; the checkpoint expects " +
+                  std::to_string(slices));
+  // Slices after the checkpoint (none when the run stopped cleanly) are overwritten by the resumed run.
+}
+
 void NetcdfSeriesWriter::append(double time_s, const std::vector<const core::Grid<float>*>& slices) {
   if (m_slices > 0 && !(time_s > m_last_time))
     throw IoError("gis::netcdf: '" + m_path.string() + "': time " + std::to_string(time_s) +

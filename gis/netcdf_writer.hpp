@@ -32,6 +32,11 @@ public:
   NetcdfSeriesWriter(std::filesystem::path path, const core::GeoGrid& grid, std::vector<NetcdfVariable> variables,
                      NetcdfOptions options);
 
+  /// Continues a file an earlier, interrupted run wrote (checkpoint resume): nothing is written now;
+  /// the file must hold at least `slices` slices (the last at `last_time_s`); later ones are overwritten.
+  NetcdfSeriesWriter(std::filesystem::path path, const core::GeoGrid& grid, std::vector<NetcdfVariable> variables,
+                     NetcdfOptions options, std::size_t slices, double last_time_s);
+
   /// Writes a time-invariant variable (declared with time_varying = false).
   void write_static(const std::string& name, const core::Grid<float>& values);
   /// Appends one time slice: `slices` holds one grid per time-varying variable, in declaration order.

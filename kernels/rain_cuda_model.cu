@@ -154,6 +154,34 @@ public:
   }
 
 protected:
+  void save_arrays(rain::RainState& st) override {
+    st.drops = read_drops();
+    st.matrix = read_matrix();
+    std::vector<unsigned long long> outside;
+    m_outside.download(outside, m_stream);
+    st.outside = outside[0];
+    st.drained = m_drained;
+    for (auto v : st.matrix.hits.data) st.hits += v;
+  }
+
+  void restore_arrays(const rain::RainState& st) override {
+    if (st.drops.x.size() != m_x.size() || st.matrix.volume.size() != m_volume.size())
+      throw Error("cuda rain: checkpoint does not match this run's drops or grid");
+    m_x.upload(st.drops.x, m_stream);
+    m_y.upload(st.drops.y, m_stream);
+    m_z.upload(st.drops.z, m_stream);
+    m_vx.upload(st.drops.vx, m_stream);
+    m_vy.upload(st.drops.vy, m_stream);
+    m_vz.upload(st.drops.vz, m_stream);
+    m_carried.upload(st.drops.carried, m_stream);
+    m_hits.upload(st.matrix.hits.data, m_stream);
+    m_volume.upload(st.matrix.volume.data, m_stream);
+    const std::vector<unsigned long long> outside{static_cast<unsigned long long>(st.outside)};
+    m_outside.upload(outside, m_stream);
+    m_drained = st.drained;
+    RAINFLOOD_CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  }
+
   void upload_site_rates(const std::vector<double>& rates) override { m_rates.upload(rates, m_stream); }
 
   void advance(const physics::RainStepParams& params) override {

@@ -1,19 +1,18 @@
 #!/usr/bin/env bash
-# The main job on a bundled sample DEM (README command 1, after scripts/setup.sh).
-# Until `rainflood run` lands (issue 5) this is: describe the DEM, export it through both writers,
-# and run the rain model over it; each step prints where its outputs are.
+# The main job on a bundled sample DEM (README command 1, after scripts/setup.sh): describe the DEM,
+# then the whole pipeline (rain, SPH, carpet, flood maps) with sample_dems/demo.toml, a few minutes
+# on 2 cores. It prints where the maps are and the mass balance.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 exe=${RAINFLOOD_BUILD_DIR:-$root/build}/rainflood
-dem=$root/sample_dems/valley_utm33n_2m.tif
+dem=$root/sample_dems/valley_utm33n_8m_small.tif
 out=${RAINFLOOD_DEMO_OUT:-$root/rainflood_demo}
 
 "$exe" --version
 echo
 "$exe" info "$dem"
 echo
-"$exe" export "$dem" --out "$out/export"
+"$exe" run "$root/sample_dems/demo.toml" --out "$out"
 echo
-"$exe" rain "$dem" --backend auto --rain-mm-h 50 --rain-hours 0.25 --end-hours 0.3 --out "$out/rain"
-echo
-echo "demo: outputs are in $out (export/: elevation.tif, elevation.nc; rain/: rain_depth.tif, rain_hits.tif, rain_balance.json)"
+echo "demo: flood maps (COG) and flood.nc are in $out; the mass balance per output time is $out/mass_balance.csv:"
+column -t -s, "$out/mass_balance.csv" 2>/dev/null | cut -c1-150 || cat "$out/mass_balance.csv"

@@ -19,6 +19,9 @@ add_library(rainflood_core STATIC
   sph/births.cpp
   sph/inflow.cpp
   pipeline/coupling.cpp
+  carpet/carpet.cpp
+  products/flood_products.cpp
+  scenario/scenario.cpp
 )
 target_include_directories(rainflood_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(rainflood_core PUBLIC RAINFLOOD_HAS_CUDA=$<BOOL:${RAINFLOOD_HAS_CUDA}>)

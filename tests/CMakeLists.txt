@@ -31,6 +31,7 @@ endfunction()
 rainflood_test(core_tests SOURCES core/philox_test.cpp core/storm_test.cpp core/terrain_test.cpp LIBS rainflood_core)
 rainflood_test(sph_tests SOURCES sph/sph_kernel_test.cpp sph/neighbour_test.cpp sph/sph_physics_test.cpp
   sph/coupling_test.cpp sph/sph_scenes.cpp LIBS rainflood_core)
+rainflood_test(carpet_tests SOURCES carpet/carpet_test.cpp sph/sph_scenes.cpp LIBS rainflood_core)
 rainflood_test(rain_tests SOURCES rain/rain_test.cpp rain/rain_parity_test.cpp rain/test_terrains.cpp LIBS rainflood_backends)
 
 if(RAINFLOOD_WITH_GIS)
@@ -38,7 +39,7 @@ if(RAINFLOOD_WITH_GIS)
     SOURCES gis/dem_roundtrip_test.cpp gis/geographic_test.cpp gis/writers_test.cpp gis/sample_dems_test.cpp
             gis/storm_grid_test.cpp
     LIBS rainflood_gis GDAL::GDAL PkgConfig::NETCDF nlohmann_json::nlohmann_json)
-  rainflood_test(cli_tests SOURCES cli/bad_input_test.cpp cli/cli_test.cpp
+  rainflood_test(cli_tests SOURCES cli/bad_input_test.cpp cli/cli_test.cpp cli/run_test.cpp
     LIBS rainflood_gis GDAL::GDAL nlohmann_json::nlohmann_json)
   foreach(t cli_tests gis_tests)
     add_dependencies(${t} rainflood)

@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace rainflood::app {
 
@@ -41,5 +43,15 @@ struct RainArgs {
 };
 
 int run_rain(const RainArgs& args, const std::string& command_line);
+
+struct RunArgs {
+  std::string scenario_file;             ///< TOML; optional
+  std::string resume_dir;                ///< --resume DIR
+  std::vector<std::string> set;          ///< --set key=value, applied after the file
+  std::vector<std::pair<std::string, std::string>> flags;  ///< short flags, as registry key and text
+};
+
+/// `rainflood run`: the whole pipeline, DEM to flood maps (issue 5).
+int run_flood(const RunArgs& args, const std::string& command_line);
 
 }  // namespace rainflood::app

@@ -9,6 +9,7 @@
 #include "backends/backend.hpp"
 #include "core/error.hpp"
 #include "core/version.hpp"
+#include "scenario/scenario.hpp"
 
 namespace {
 
@@ -78,6 +79,27 @@ int main(int argc, char** argv) {
   rain->add_option("--site-spacing-m", r.site_spacing_m, "birth-site spacing [m], 0 = DEM cell")->capture_default_str();
   rain->add_option("--seed", r.seed, "random seed")->capture_default_str();
 
+  app::RunArgs run_args;
+  auto* run = cli.add_subcommand("run", "the whole pipeline: rain, SPH, carpet; flood maps, flood.nc, mass balance");
+  run->add_option("scenario", run_args.scenario_file, "scenario TOML file (optional; flags override it)");
+  run->add_option("--resume", run_args.resume_dir, "continue the interrupted run in this output folder");
+  run->add_option("--set", run_args.set, "section.key=value for any scenario parameter (repeatable; rainflood scenario-doc)");
+  // The common parameters as short flags: each is the registry key it names.
+  const std::vector<std::pair<std::string, std::string>> short_flags = {
+      {"--dem", "dem.path"}, {"--crs", "dem.crs"}, {"--out", "run.out"}, {"--backend", "run.backend"},
+      {"--rain-mm-h", "rain.intensity_mm_h"}, {"--rain-hours", "rain.hours"}, {"--end-hours", "run.end_hours"},
+      {"--hyetograph", "rain.hyetograph"}, {"--output-every-s", "run.output_every_s"}, {"--spacing-m", "sph.spacing_m"},
+      {"--seed", "run.seed"}};
+  std::vector<std::string> short_values(short_flags.size());
+  std::vector<CLI::Option*> short_options;
+  for (std::size_t k = 0; k < short_flags.size(); ++k) {
+    const auto* p = scenario::find(short_flags[k].second);
+    short_options.push_back(run->add_option(short_flags[k].first, short_values[k],
+                                            p->help + (p->unit.empty() ? "" : " [" + p->unit + "]") + " (" + p->key + ")"));
+  }
+  run->footer("Every parameter: rainflood scenario-doc (docs/scenario.md).");
+  auto* doc = cli.add_subcommand("scenario-doc", "print the scenario parameter reference (docs/scenario.md)");
+
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -90,6 +112,15 @@ int main(int argc, char** argv) {
     if (*exp) return app::run_export(export_dem, export_out, command_line);
     if (*samples) return app::run_make_sample_dems(samples_out, command_line);
     if (*rain) return app::run_rain(r, command_line);
+    if (*doc) {
+      std::cout << scenario::markdown_reference();
+      return 0;
+    }
+    if (*run) {
+      for (std::size_t k = 0; k < short_flags.size(); ++k)
+        if (short_options[k]->count()) run_args.flags.emplace_back(short_flags[k].second, short_values[k]);
+      return app::run_flood(run_args, command_line);
+    }
   } catch (const ConfigError& e) {
     std::cerr << "rainflood: error: " << e.what() << "\n";
     return 2;

@@ -31,6 +31,8 @@ void require(bool ok, const std::string& key, double value, const std::string& e
   if (!ok) throw ConfigError(fmt::format("{} = {}: expected {}", key, value, expected));
 }
 
+}  // namespace
+
 rain::Storm build_storm(const RainArgs& a, const terrain::Terrain& terrain, const core::Grid<std::uint8_t>& rain_cells) {
   if (!a.rain_grid.empty()) return gis::read_storm_netcdf(a.rain_grid, a.rain_grid_variable, terrain, rain_cells);
   if (!a.rain_grid_list.empty()) return gis::read_storm_raster_list(a.rain_grid_list, terrain, rain_cells);
@@ -48,8 +50,6 @@ rain::Storm build_storm(const RainArgs& a, const terrain::Terrain& terrain, cons
   storm.uniform = rain::Hyetograph::constant(a.rain_mm_h, a.rain_start_s, a.rain_start_s + a.rain_hours * 3600.0);
   return storm;
 }
-
-}  // namespace
 
 int run_rain(const RainArgs& a, const std::string& command_line) {
   require(a.end_hours > 0 && a.end_hours <= 720, "--end-hours", a.end_hours, "0 < hours <= 720");

@@ -75,7 +75,11 @@ void Coupling::catch_up() {
   m_last.sph_substeps = n;
   m_last.sph_dt = sub;
 
-  if (m_rain) {
+  if (m_carpet) {
+    m_carpet->update(m_sph->read_particles().particles, m_sph->datum(), lag);
+    m_surface = m_carpet->surface_on_dem();
+    if (m_rain) m_rain->set_height_field(m_surface);
+  } else if (m_rain) {
     const core::Grid<float> water = m_sph->column_top();
     for (std::size_t c = 0; c < m_surface.size(); ++c) {
       if (!m_terrain.valid.data[c]) continue;
@@ -84,6 +88,14 @@ void Coupling::catch_up() {
     }
     m_rain->set_height_field(m_surface);
   }
+}
+
+void Coupling::restore_state(const State& s) {
+  m_time = s.time;
+  m_births_step = s.births_step;
+  m_born = s.born;
+  m_surface = s.surface;
+  if (m_rain) m_rain->set_height_field(m_surface);
 }
 
 WaterBalance Coupling::balance() {

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <memory>
 
+#include "carpet/carpet.hpp"
 #include "physics/volume_units.hpp"
 #include "rain/rain_model.hpp"
 #include "sph/inflow.hpp"
@@ -50,10 +51,24 @@ public:
   [[nodiscard]] sph::Solver& sph() { return *m_sph; }
   [[nodiscard]] rain::RainModel* rain() { return m_rain.get(); }
   [[nodiscard]] const sph::InflowSet& inflows() const { return m_inflows; }
+  /// Uses the carpet (updated after every SPH catch-up) as the rain's collision surface instead of the
+  /// highest particle per DEM cell. The carpet must outlive the coupling.
+  void set_carpet(carpet::Carpet* carpet) { m_carpet = carpet; }
   /// Particles born so far (rain and inflow).
   [[nodiscard]] std::int64_t births() const { return m_born; }
   /// The collision height field last given to the rain: max(terrain, water top), NaN at nodata.
   [[nodiscard]] const core::Grid<float>& surface() const { return m_surface; }
+
+  /// Checkpoint state of the loop itself (the rain, the solver and the inflows save their own).
+  struct State {
+    double time = 0;
+    std::uint32_t births_step = 0;
+    std::int64_t born = 0;
+    core::Grid<float> surface;
+  };
+  [[nodiscard]] State save_state() const { return {m_time, m_births_step, m_born, m_surface}; }
+  void restore_state(const State& s);
+  [[nodiscard]] sph::InflowSet& inflows_mutable() { return m_inflows; }
 
 private:
   void catch_up();
@@ -61,6 +76,7 @@ private:
   const terrain::Terrain& m_terrain;
   std::unique_ptr<rain::RainModel> m_rain;
   std::unique_ptr<sph::Solver> m_sph;
+  carpet::Carpet* m_carpet = nullptr;
   sph::InflowSet m_inflows;
   std::uint64_t m_seed;
   core::Grid<float> m_bed;      ///< above the solver datum

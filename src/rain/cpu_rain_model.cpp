@@ -5,6 +5,7 @@
 
 #include <algorithm>
 
+#include "core/error.hpp"
 #include "rain/rain_model.hpp"
 
 namespace rainflood::rain {
@@ -64,6 +65,31 @@ public:
   }
 
 protected:
+  void save_arrays(RainState& st) override {
+    st.drops = read_drops();
+    st.matrix = read_matrix();
+    st.outside = m_outside;
+    st.drained = m_drained;
+    st.hits = m_hit_count;
+  }
+
+  void restore_arrays(const RainState& st) override {
+    if (st.drops.x.size() != m_x.size() || st.matrix.volume.size() != m_volume.size())
+      throw Error("rain: checkpoint does not match this run's drops or grid");
+    m_x = st.drops.x;
+    m_y = st.drops.y;
+    m_z = st.drops.z;
+    m_vx = st.drops.vx;
+    m_vy = st.drops.vy;
+    m_vz = st.drops.vz;
+    m_carried = st.drops.carried;
+    m_hits = st.matrix.hits;
+    m_volume = st.matrix.volume;
+    m_outside = st.outside;
+    m_drained = st.drained;
+    m_hit_count = st.hits;
+  }
+
   void upload_site_rates(const std::vector<double>& /*rates*/) override {}
 
   void advance(const physics::RainStepParams& params) override {

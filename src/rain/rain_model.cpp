@@ -101,4 +101,19 @@ void RainModel::step(double dt) {
   m_time = t1;
 }
 
+RainState RainModel::save_state() {
+  RainState st;
+  save_arrays(st);
+  st.time = m_time;
+  st.step = m_step;
+  return st;
+}
+
+void RainModel::restore_state(const RainState& st) {
+  restore_arrays(st);
+  m_time = st.time;
+  m_step = st.step;
+  m_frame = -2;  // gridded storms: the rates of the frame at m_time are uploaded again on the next step
+}
+
 }  // namespace rainflood::rain

@@ -39,6 +39,17 @@ struct DropSnapshot {
   std::vector<physics::VolumeCount> carried;
 };
 
+/// Everything a rain model needs to continue exactly where it stopped (checkpoints).
+struct RainState {
+  DropSnapshot drops;
+  PrecipitationMatrix matrix;
+  physics::VolumeTotal outside = 0;
+  physics::VolumeTotal drained = 0;
+  std::uint64_t hits = 0;
+  double time = 0;
+  std::uint32_t step = 0;
+};
+
 class RainModel {
 public:
   /// @param heights the collision height field (carpet) on the terrain grid [m], NaN = nodata
@@ -58,6 +69,9 @@ public:
   /// hit, DESIGN.md §6): per cell floor(volume / particle_volume) births; the remainder stays.
   /// @return births per cell on the terrain grid
   [[nodiscard]] virtual core::Grid<std::uint32_t> drain_particles(physics::VolumeCount particle_volume) = 0;
+  /// The whole state, and back (a checkpoint and its resume continue bit for bit on the CPU).
+  [[nodiscard]] RainState save_state();
+  void restore_state(const RainState& state);
   /// Waits until every step issued so far is done (GPU backends run asynchronously).
   virtual void synchronize() {}
 
@@ -77,6 +91,9 @@ protected:
   virtual void advance(const physics::RainStepParams& params) = 0;
   /// Replaces the per-site gain rates [counts/s] (gridded storms; empty = uniform).
   virtual void upload_site_rates(const std::vector<double>& rates) = 0;
+  /// Backend part of save_state / restore_state: drops, matrix and the counters.
+  virtual void save_arrays(RainState& state) = 0;
+  virtual void restore_arrays(const RainState& state) = 0;
   [[nodiscard]] const std::vector<double>& site_rates() const { return m_site_rates; }
 
   RainSetup m_setup;

@@ -4,12 +4,12 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <sstream>
 
+#include "core/ordered_float.hpp"
 #include "sph/neighbour_grid.hpp"
 #include "sph/solver.hpp"
 
@@ -65,19 +65,6 @@ core::Grid<float> bed_elevations(const terrain::Terrain& t, double datum) {
 }
 
 namespace {
-
-/// Order-preserving map of a float onto an unsigned integer (for atomic max).
-std::uint32_t ordered_bits(float v) {
-  std::uint32_t b;
-  std::memcpy(&b, &v, 4);
-  return (b & 0x80000000u) ? ~b : (b | 0x80000000u);
-}
-float from_ordered_bits(std::uint32_t o) {
-  const std::uint32_t b = (o & 0x80000000u) ? (o & 0x7FFFFFFFu) : ~o;
-  float v;
-  std::memcpy(&v, &b, 4);
-  return v;
-}
 
 class CpuSolver final : public Solver {
 public:
@@ -137,6 +124,30 @@ public:
     s.density = m_rho;
     s.pressure = m_p;
     return s;
+  }
+
+  SolverState save_state() const override {
+    SolverState st;
+    st.particles = {m_x, m_y, m_z, m_vx, m_vy, m_vz};
+    st.outflow = m_outflow;
+    st.time = m_time;
+    st.max_speed = m_max_speed;
+    st.max_acceleration = m_max_accel;
+    return st;
+  }
+
+  void restore_state(const SolverState& st) override {
+    m_x = st.particles.x;
+    m_y = st.particles.y;
+    m_z = st.particles.z;
+    m_vx = st.particles.vx;
+    m_vy = st.particles.vy;
+    m_vz = st.particles.vz;
+    resize_derived();
+    m_outflow = st.outflow;
+    m_time = st.time;
+    m_max_speed = st.max_speed;
+    m_max_accel = st.max_acceleration;
   }
 
   void scale_velocities(float keep) override {
@@ -218,7 +229,7 @@ private:
 
   void update_column_top() {
     const auto n = static_cast<std::int64_t>(m_x.size());
-    const std::uint32_t empty = ordered_bits(-std::numeric_limits<float>::infinity());
+    const std::uint32_t empty = core::ordered_bits(-std::numeric_limits<float>::infinity());
     std::fill(m_top_bits.begin(), m_top_bits.end(), empty);
     const float half = 0.5f * m_run.params.spacing;
     const int nx = m_bed.nx;
@@ -227,14 +238,11 @@ private:
     for (std::int64_t i = 0; i < n; ++i) {
       const int cx = std::clamp(static_cast<int>(std::floor(m_x[i] / m_dx)), 0, nx - 1);
       const int cy = std::clamp(static_cast<int>(std::floor(m_y[i] / m_dy)), 0, ny - 1);
-      std::atomic_ref<std::uint32_t> slot(m_top_bits[static_cast<std::size_t>(cy) * nx + cx]);
-      const std::uint32_t mine = ordered_bits(m_z[i] + half);
-      std::uint32_t seen = slot.load(std::memory_order_relaxed);
-      while (mine > seen && !slot.compare_exchange_weak(seen, mine, std::memory_order_relaxed)) {
-      }
+      const std::uint32_t mine = core::ordered_bits(m_z[i] + half);
+      core::atomic_max_ordered(m_top_bits[static_cast<std::size_t>(cy) * nx + cx], mine);
     }
 #pragma omp parallel for schedule(static)
-    for (std::size_t c = 0; c < m_top.size(); ++c) m_top[c] = from_ordered_bits(m_top_bits[c]);
+    for (std::size_t c = 0; c < m_top.size(); ++c) m_top[c] = core::from_ordered_bits(m_top_bits[c]);
   }
 
   /// One leapfrog step; false (with m_failure set) when a particle failed.

@@ -65,6 +65,21 @@ public:
   [[nodiscard]] const std::vector<InflowSource>& sources() const { return m_sources; }
   [[nodiscard]] double time() const { return m_time; }
 
+  /// Checkpoint state: remainders, booked counts, delivered total, time.
+  struct State {
+    std::vector<physics::VolumeCount> remainder;
+    std::vector<physics::VolumeTotal> booked;
+    physics::VolumeTotal delivered = 0;
+    double time = 0;
+  };
+  [[nodiscard]] State save_state() const { return {m_remainder, m_booked, m_delivered, m_time}; }
+  void restore_state(const State& s) {
+    m_remainder = s.remainder;
+    m_booked = s.booked;
+    m_delivered = s.delivered;
+    m_time = s.time;
+  }
+
 private:
   std::vector<InflowSource> m_sources;
   std::vector<physics::VolumeCount> m_remainder;

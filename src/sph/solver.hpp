@@ -26,6 +26,14 @@ struct ParticleSnapshot {
   std::vector<float> pressure;  ///< [Pa]
 };
 
+/// Everything a solver needs to continue exactly where it stopped (checkpoints).
+struct SolverState {
+  ParticleBatch particles;  ///< in the solver's current order
+  std::int64_t outflow = 0;
+  double time = 0;
+  double max_speed = 0, max_acceleration = 0;  ///< of the last step: they set stable_dt()
+};
+
 /// What one call of step() did.
 struct StepReport {
   double dt = 0;              ///< [s] simulated
@@ -51,6 +59,8 @@ public:
   /// the time and the place. Nothing non-finite survives a step.
   virtual StepReport step(double dt) = 0;
   [[nodiscard]] virtual ParticleSnapshot read_particles() = 0;
+  [[nodiscard]] virtual SolverState save_state() const = 0;
+  virtual void restore_state(const SolverState& state) = 0;
   /// Multiplies every velocity by keep (0..1): relaxation of an initial particle fill.
   virtual void scale_velocities(float keep) = 0;
   [[nodiscard]] virtual std::int64_t particle_count() const = 0;

@@ -1,0 +1,146 @@
+#include "app/checkpoint.hpp"
+
+#include <cstring>
+#include <fstream>
+
+#include "core/error.hpp"
+#include "gis/atomic_file.hpp"
+
+namespace rainflood::app {
+namespace {
+
+constexpr char k_magic[8] = {'R', 'F', 'C', 'K', '0', '0', '0', '1'};
+
+class Out {
+public:
+  explicit Out(std::ofstream& f) : m_f(f) {}
+  template <class T>
+  void pod(const T& v) { m_f.write(reinterpret_cast<const char*>(&v), sizeof(T)); }
+  template <class T>
+  void vec(const std::vector<T>& v) {
+    pod(static_cast<std::uint64_t>(v.size()));
+    if (!v.empty()) m_f.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+  }
+  void str(const std::string& s) { vec(std::vector<char>(s.begin(), s.end())); }
+  template <class T>
+  void grid(const core::Grid<T>& g) {
+    pod(g.nx);
+    pod(g.ny);
+    vec(g.data);
+  }
+
+private:
+  std::ofstream& m_f;
+};
+
+class In {
+public:
+  In(std::ifstream& f, std::string where) : m_f(f), m_where(std::move(where)) {}
+  template <class T>
+  void pod(T& v) {
+    m_f.read(reinterpret_cast<char*>(&v), sizeof(T));
+    if (!m_f) throw ConfigError(m_where + ": checkpoint is truncated");
+  }
+  template <class T>
+  void vec(std::vector<T>& v) {
+    std::uint64_t n = 0;
+    pod(n);
+    if (n > (std::uint64_t{1} << 36)) throw ConfigError(m_where + ": checkpoint is damaged (array of " + std::to_string(n) + ")");
+    v.resize(n);
+    if (n) m_f.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
+    if (!m_f) throw ConfigError(m_where + ": checkpoint is truncated");
+  }
+  void str(std::string& s) {
+    std::vector<char> c;
+    vec(c);
+    s.assign(c.begin(), c.end());
+  }
+  template <class T>
+  void grid(core::Grid<T>& g) {
+    pod(g.nx);
+    pod(g.ny);
+    vec(g.data);
+  }
+
+private:
+  std::ifstream& m_f;
+  std::string m_where;
+};
+
+template <class IO, class Batch>
+void batch(IO& io, Batch& b) {
+  io.vec(b.x);
+  io.vec(b.y);
+  io.vec(b.z);
+  io.vec(b.vx);
+  io.vec(b.vy);
+  io.vec(b.vz);
+}
+
+template <class IO, class C>
+void fields(IO& io, C& c) {
+  batch(io, c.rain.drops);
+  io.vec(c.rain.drops.carried);
+  io.grid(c.rain.matrix.hits);
+  io.grid(c.rain.matrix.volume);
+  io.pod(c.rain.outside);
+  io.pod(c.rain.drained);
+  io.pod(c.rain.hits);
+  io.pod(c.rain.time);
+  io.pod(c.rain.step);
+  batch(io, c.sph.particles);
+  io.pod(c.sph.outflow);
+  io.pod(c.sph.time);
+  io.pod(c.sph.max_speed);
+  io.pod(c.sph.max_acceleration);
+  io.vec(c.inflow.remainder);
+  io.vec(c.inflow.booked);
+  io.pod(c.inflow.delivered);
+  io.pod(c.inflow.time);
+  io.pod(c.coupling.time);
+  io.pod(c.coupling.births_step);
+  io.pod(c.coupling.born);
+  io.grid(c.coupling.surface);
+  io.vec(c.carpet);
+  io.vec(c.maps);
+  io.pod(c.next_output_s);
+  io.pod(c.last_sample_s);
+  io.pod(c.slices);
+  io.pod(c.last_slice_s);
+  io.pod(c.wall_s);
+}
+
+}  // namespace
+
+void write_checkpoint(const std::filesystem::path& path, const Checkpoint& c) {
+  gis::AtomicFile file(path);
+  {
+    std::ofstream f(file.temp_path(), std::ios::binary);
+    f.write(k_magic, sizeof(k_magic));
+    Out out(f);
+    fields(out, const_cast<Checkpoint&>(c));
+    out.pod(static_cast<std::uint64_t>(c.balance_rows.size()));
+    for (const auto& r : c.balance_rows) out.str(r);
+    if (!f) throw IoError("run: cannot write the checkpoint '" + path.string() + "'");
+  }
+  file.commit();
+}
+
+Checkpoint read_checkpoint(const std::filesystem::path& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw ConfigError("--resume: '" + path.string() + "': no checkpoint (was the run interrupted?)");
+  char magic[8];
+  f.read(magic, sizeof(magic));
+  if (!f || std::memcmp(magic, k_magic, sizeof(magic)) != 0)
+    throw ConfigError("--resume: '" + path.string() + "' is not a rainflood checkpoint of this version");
+  Checkpoint c;
+  In in(f, "--resume: '" + path.string() + "'");
+  fields(in, c);
+  std::uint64_t rows = 0;
+  in.pod(rows);
+  c.balance_rows.resize(rows);
+  for (auto& r : c.balance_rows) in.str(r);
+  return c;
+}
+
+}  // namespace rainflood::app

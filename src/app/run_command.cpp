@@ -1,0 +1,378 @@
+// `rainflood run`: DEM, storm and scenario in; flood maps, a CF-NetCDF time series, the mass balance
+// and a summary out (issue 5). The loop is pipeline::Coupling (rain, births, SPH) plus the carpet
+// and the products; Ctrl-C / SIGTERM write what the run has and a checkpoint for --resume.
+#include <fmt/format.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "app/checkpoint.hpp"
+#include "app/commands.hpp"
+#include "app/dem_loading.hpp"
+#include "app/progress.hpp"
+#include "app/scenario_file.hpp"
+#include "app/signals.hpp"
+#include "backends/backend.hpp"
+#include "carpet/carpet.hpp"
+#include "core/error.hpp"
+#include "gis/atomic_file.hpp"
+#include "gis/geotiff_writer.hpp"
+#include "gis/netcdf_writer.hpp"
+#include "gis/provenance.hpp"
+#include "gis/storm_reader.hpp"
+#include "pipeline/coupling.hpp"
+#include "products/flood_products.hpp"
+#include "scenario/scenario.hpp"
+#include "sph/inflow.hpp"
+#include "terrain/run_memory.hpp"
+
+namespace rainflood::app {
+
+void ensure_output_dir(const std::filesystem::path& dir);
+rain::Storm build_storm(const RainArgs& a, const terrain::Terrain& terrain, const core::Grid<std::uint8_t>& rain_cells);
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* k_scenario_as_run = "scenario_as_run.toml";
+constexpr const char* k_checkpoint = "checkpoint.bin";
+constexpr const char* k_balance_header =
+    "time_s,rain_in_m3,inflow_in_m3,water_held_m3,outflow_m3,counter_remainder_m3,error_m3,rain_in_flight_m3,"
+    "rain_outside_m3,depth_volume_m3,depth_to_sph_volume_ratio";
+
+scenario::Scenario build_scenario(const RunArgs& a) {
+  scenario::Scenario s;
+  if (!a.resume_dir.empty()) {
+    read_scenario_file(fs::path(a.resume_dir) / k_scenario_as_run, s);
+    if (!a.scenario_file.empty() || !a.set.empty() || !a.flags.empty())
+      throw ConfigError("--resume: a resumed run takes its scenario from " + (fs::path(a.resume_dir) / k_scenario_as_run).string() +
+                        "; expected no scenario file, --set or flags beside --resume");
+    s.out = a.resume_dir;
+    return s;
+  }
+  if (!a.scenario_file.empty()) read_scenario_file(a.scenario_file, s);
+  for (const auto& [key, text] : a.flags) scenario::set_from_text(s, key, text, "--" + key);
+  for (const auto& kv : a.set) {
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos) throw ConfigError("--set '" + kv + "': expected section.key=value");
+    scenario::set_from_text(s, kv.substr(0, eq), kv.substr(eq + 1), "--set");
+  }
+  scenario::validate(s);
+  return s;
+}
+
+RainArgs rain_args_of(const scenario::Scenario& s) {
+  RainArgs r;
+  r.rain_mm_h = s.rain_mm_h;
+  r.rain_start_s = s.rain_start_s;
+  r.rain_hours = s.rain_hours;
+  r.hyetograph = s.hyetograph;
+  r.hyetograph_interp = s.hyetograph_interpolation;
+  r.rain_grid = s.rain_grid;
+  r.rain_grid_variable = s.rain_grid_variable;
+  r.rain_grid_list = s.rain_grid_list;
+  return r;
+}
+
+sph::SphConfig sph_config_of(const scenario::Scenario& s, const terrain::Terrain& t, double budget_bytes) {
+  sph::SphConfig c;
+  if (s.spacing_m > 0) {
+    c.spacing_m = s.spacing_m;
+  } else {
+    // Half a DEM cell within [0.1, 1] m, but no coarser than a quarter of the deepest water expected (the
+    // depth resolution is about s), then coarsened in 10 % steps until the run fits the memory budget.
+    double sp = std::min(terrain::default_particle_spacing(std::sqrt(t.dx * t.dy)), std::max(0.05, 0.25 * s.expected_depth_m));
+    while (sp < 100 && terrain::estimate_run_memory(t.nx(), t.ny(), t.dx, t.dy, {}, sp).bytes > budget_bytes) sp *= 1.1;
+    c.spacing_m = sp;
+  }
+  c.support_factor = s.support_factor;
+  c.expected_depth_m = s.expected_depth_m;
+  c.expected_speed_m_s = s.expected_speed_m_s;
+  c.sound_speed_m_s = s.sound_speed_m_s;
+  c.artificial_viscosity = s.artificial_viscosity;
+  c.surface_tension = s.surface_tension;
+  c.sigma_n_m = s.sigma_n_m;
+  c.restitution = s.restitution;
+  c.manning_n = s.manning_n;
+  c.cfl = s.cfl;
+  c.edges_open = s.edges == "open";
+  c.nodata_open = s.nodata == "open";
+  c.seed = static_cast<std::uint64_t>(s.seed);
+  return c;
+}
+
+std::vector<sph::InflowSource> inflows_of(const scenario::Scenario& s, const terrain::Terrain& t) {
+  std::vector<sph::InflowSource> out;
+  const auto& gt = t.grid.gt;
+  for (const auto& e : s.inflows) {
+    sph::InflowSource src;
+    src.name = e.name;
+    // CRS coordinates of the simulation grid -> local metres (x east of the west edge, y south of the north edge).
+    auto local = [&](double X, double Y, double& x, double& y) {
+      x = (X - gt[0]) / gt[1] * t.dx;
+      y = (Y - gt[3]) / gt[5] * t.dy;
+      if (x < 0 || y < 0 || x >= t.width() || y >= t.height())
+        throw ConfigError(fmt::format("inflow '{}': ({}, {}) lies outside the DEM; expected a point inside it, in the DEM's CRS",
+                                      e.name, X, Y));
+    };
+    local(e.x, e.y, src.x0, src.y0);
+    local(e.x_end, e.y_end, src.x1, src.y1);
+    src.hydrograph = sph::read_hydrograph_csv(e.hydrograph,
+                                              e.interpolation == "step" ? rain::Interpolation::Step : rain::Interpolation::Linear,
+                                              "inflow '" + e.name + "'");
+    out.push_back(std::move(src));
+  }
+  return out;
+}
+
+std::string balance_row(double t, const pipeline::WaterBalance& b, double depth_volume, double ratio) {
+  return fmt::format("{:.3f},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.3g},{:.9g},{:.9g},{:.9g},{:.6g}", t, physics::to_m3(b.rain_delivered),
+                     physics::to_m3(b.inflow_delivered), physics::to_m3(b.held), physics::to_m3(b.outflow),
+                     physics::to_m3(b.matrix_remainder + b.inflow_remainder), b.error_m3(), physics::to_m3(b.rain_in_flight),
+                     physics::to_m3(b.rain_outside), depth_volume, ratio);
+}
+
+void write_text(const fs::path& path, const std::string& text) {
+  gis::AtomicFile file(path);
+  std::ofstream(file.temp_path()) << text;
+  file.commit();
+}
+
+}  // namespace
+
+int run_flood(const RunArgs& args, const std::string& command_line) {
+  const scenario::Scenario sc = build_scenario(args);
+  const bool resuming = !args.resume_dir.empty();
+  const backends::Backend backend = backends::parse_backend(sc.backend, "run.backend");
+  DemArgs dem_args{sc.dem, sc.crs, sc.memory_limit_gib > 0 ? std::optional<double>(sc.memory_limit_gib) : std::nullopt};
+  const gis::Dem dem = load_dem(dem_args);
+  const terrain::Terrain& terrain = dem.terrain;
+  const fs::path out(sc.out);
+
+  // Rain.
+  rain::RainArea area;
+  core::Grid<std::uint8_t> rain_cells(terrain.nx(), terrain.ny(), 1);
+  if (!sc.area_mask.empty()) {
+    area.kind = rain::RainArea::Kind::Mask;
+    area.mask = gis::read_area_mask(sc.area_mask, terrain);
+    rain_cells = area.mask;
+  }
+  rain::Storm storm = build_storm(rain_args_of(sc), terrain, rain_cells);
+  rain::RainConfig rc;
+  rc.drop_diameter_mm = sc.drop_diameter_mm;
+  rc.wind_east_m_s = sc.wind_east_m_s;
+  rc.wind_north_m_s = sc.wind_north_m_s;
+  rc.birth_height_m = sc.birth_height_m;
+  rc.site_spacing_m = sc.site_spacing_m;
+  rc.seed = static_cast<std::uint64_t>(sc.seed);
+  core::Grid<float> dry = terrain.elevation;
+  for (std::size_t i = 0; i < dry.size(); ++i)
+    if (!terrain.valid.data[i]) dry.data[i] = std::nanf("");
+  std::string rain_backend;
+  auto rain_model = backends::make_rain_model(backend, rain::make_rain_setup(terrain, rc, area), std::move(storm), dry,
+                                              static_cast<float>(terrain.dx), static_cast<float>(terrain.dy), rain_backend);
+  // SPH (the CPU backend; the CUDA SPH backend is issue 6).
+  const double budget = sc.memory_limit_gib > 0 ? sc.memory_limit_gib * 1073741824.0
+                                                : 0.8 * static_cast<double>(terrain::available_memory_bytes());
+  const sph::SphConfig sph_cfg = sph_config_of(sc, terrain, budget > 0 ? budget : 8e9);
+  auto solver = sph::make_cpu_solver(terrain, sph_cfg);
+  const std::string sph_backend = solver->backend_name();
+  const sph::SphRun& sph_run = solver->run();
+  carpet::CarpetConfig carpet_cfg;
+  carpet_cfg.cells_per_dem_cell = static_cast<int>(sc.carpet_cells_per_dem_cell);
+  carpet::Carpet carpet(terrain, carpet_cfg, sph_run.spacing_m);
+  pipeline::Coupling run(terrain, std::move(rain_model), std::move(solver),
+                         sph::InflowSet(inflows_of(sc, terrain), sph_run.particle_volume), static_cast<std::uint64_t>(sc.seed));
+  run.set_carpet(&carpet);
+  products::FloodMaps maps(terrain, sc.arrival_threshold_m);
+
+  ensure_output_dir(out);
+  if (!run.rain()->storm().gridded()) {
+    const double storm_depth = run.rain()->storm().uniform.cumulative_depth_m(1e30);
+    const double particle_depth = physics::to_m3(sph_run.particle_volume) / (terrain.dx * terrain.dy);
+    if (storm_depth < particle_depth)
+      std::cerr << fmt::format("rainflood: warning: the storm's {:.1f} mm make less than one particle per DEM cell (one particle = "
+                               "{:.1f} mm over a cell); water collects only where rain runs together. A smaller sph.spacing_m "
+                               "resolves it\n",
+                               1000 * storm_depth, 1000 * particle_depth);
+  }
+  std::cerr << "rainflood: rain backend " << rain_backend << "; SPH backend " << sph_backend
+            << (backend != backends::Backend::Cpu ? " (the GPU SPH backend is not built yet: issue 6)" : "") << "\n";
+  std::cerr << fmt::format("rainflood: particle spacing s = {:.3f} m (V = {:.4g} m3), h = {:.3f} m, c = {:.1f} m/s, "
+                           "carpet {} x {} cells of {:.3f} m\n",
+                           sph_run.spacing_m, physics::to_m3(sph_run.particle_volume), sph_run.params.kernel.h,
+                           sph_run.sound_speed_m_s, carpet.nx(), carpet.ny(), carpet.cell_dx());
+
+  // Outputs: flood.nc on the input's own grid; the scenario as run.
+  const std::string history = gis::provenance_line(command_line);
+  const std::vector<gis::NetcdfVariable> nc_vars = {
+      {"depth", "water depth", "m", "sea_floor_depth_below_sea_surface", true},
+      {"wse", "water surface elevation", "m", "sea_surface_height_above_geoid", true},
+      {"speed", "depth-averaged flow speed", "m s-1", "", true},
+      {"elevation", "terrain elevation", "m", "surface_altitude", false}};
+  gis::NetcdfOptions nc_opt;
+  nc_opt.run_start_iso8601 = "1970-01-01T00:00:00Z";
+  nc_opt.history = history;
+  Checkpoint resume;
+  double next_output = sc.output_every_s;
+  double last_sample = 0;
+  double last_slice = 0;
+  std::vector<std::string> rows;
+  double wall_before = 0;
+  std::unique_ptr<gis::NetcdfSeriesWriter> nc;
+  if (resuming) {
+    resume = read_checkpoint(out / k_checkpoint);
+    run.rain()->restore_state(resume.rain);
+    run.sph().restore_state(resume.sph);
+    run.inflows_mutable().restore_state(resume.inflow);
+    run.restore_state(resume.coupling);
+    carpet.restore_state(resume.carpet);
+    maps.restore_state(resume.maps);
+    next_output = resume.next_output_s;
+    last_sample = resume.last_sample_s;
+    last_slice = resume.last_slice_s;
+    rows = resume.balance_rows;
+    wall_before = resume.wall_s;
+    nc = std::make_unique<gis::NetcdfSeriesWriter>(out / "flood.nc", dem.info.grid, nc_vars, nc_opt, resume.slices,
+                                                   resume.last_slice_s);
+    std::cerr << fmt::format("rainflood: resuming {} at t = {:.1f} s\n", out.string(), run.time());
+  } else {
+    nc = std::make_unique<gis::NetcdfSeriesWriter>(out / "flood.nc", dem.info.grid, nc_vars, nc_opt);
+    nc->write_static("elevation", dem.elevation_on_input);
+    write_text(out / k_scenario_as_run, scenario::to_toml(sc));
+  }
+
+  auto to_input = [&](const core::Grid<float>& g) { return dem.transfer.to_input(g, gis::Resampling::Bilinear); };
+  double ratio = 1.0;
+  auto current_state = [&]() {
+    const auto snap = run.sph().read_particles();
+    return products::water_state(terrain, carpet.depth_on_dem(), products::cell_speed(terrain, snap.particles), sc.wet_threshold_m);
+  };
+  auto write_output = [&](double t) {
+    const products::WaterState st = current_state();
+    const auto d = to_input(st.depth), w = to_input(st.wse), v = to_input(st.speed);
+    nc->append(t, {&d, &w, &v});
+    last_slice = t;
+    const pipeline::WaterBalance b = run.balance();
+    const double depth_volume = products::volume_under(terrain, st.depth);
+    const double held = physics::to_m3(b.held);
+    ratio = held > 0 ? depth_volume / held : (depth_volume > 0 ? INFINITY : 1.0);
+    if (held > 0 && (ratio < 0.9 || ratio > 1.1))
+      std::cerr << fmt::format("\nrainflood: warning: at t = {:.0f} s the volume under the depth map ({:.4g} m3) is {:.2f} x the SPH water "
+                               "({:.4g} m3); expected 0.9..1.1 (the depth resolution is about s = {:.2f} m)\n",
+                               t, depth_volume, ratio, held, sph_run.spacing_m);
+    rows.push_back(balance_row(t, b, depth_volume, ratio));
+    std::string csv = std::string(k_balance_header) + "\n";
+    for (const auto& r : rows) csv += r + "\n";
+    write_text(out / "mass_balance.csv", csv);
+  };
+  auto checkpoint = [&](double wall_now) {
+    Checkpoint c;
+    c.rain = run.rain()->save_state();
+    c.sph = run.sph().save_state();
+    c.inflow = run.inflows().save_state();
+    c.coupling = run.save_state();
+    c.carpet = carpet.save_state();
+    c.maps = maps.save_state();
+    c.next_output_s = next_output;
+    c.last_sample_s = last_sample;
+    c.slices = nc->slice_count();
+    c.last_slice_s = last_slice;
+    c.balance_rows = rows;
+    c.wall_s = wall_now;
+    write_checkpoint(out / k_checkpoint, c);
+  };
+
+  install_stop_handlers();
+  const double end = sc.end_hours * 3600.0;
+  Progress progress(end);
+  auto counts = [&]() {
+    const pipeline::WaterBalance b = run.balance();
+    return fmt::format("{} particles | water {:.4g} m3 | balance error {:.2g} m3", run.sph().particle_count(),
+                       physics::to_m3(b.held), b.error_m3());
+  };
+  while (run.time() < end - 1e-9 && !stop_requested()) {
+    const double dt = run.rain()->max_step(std::min({sc.rain_dt_s, next_output - run.time(), end - run.time()}));
+    const pipeline::CoupledStep step = run.step(dt);
+    if (step.sph_substeps > 0) {
+      maps.sample(current_state(), run.time(), run.time() - last_sample);
+      last_sample = run.time();
+    }
+    if (run.time() >= next_output - 1e-9) {
+      write_output(run.time());
+      next_output += sc.output_every_s;
+      checkpoint(wall_before + progress.wall_seconds());
+    }
+    progress.update(run.time(), counts());
+  }
+  progress.update(run.time(), counts(), true);
+  progress.finish();
+  const bool interrupted = stop_requested();
+  if (interrupted) checkpoint(wall_before + progress.wall_seconds());
+  else if (nc->slice_count() == 0 || run.time() > last_slice + 1e-9) write_output(run.time());
+
+  // The maps, as COGs on the input's own grid.
+  const std::vector<std::tuple<const char*, const core::Grid<float>*, const char*, const char*>> cogs = {
+      {"max_depth.tif", &maps.max_depth, "maximum water depth", "m"},
+      {"max_speed.tif", &maps.max_speed, "maximum flow speed", "m s-1"},
+      {"time_of_max_depth.tif", &maps.time_of_max_depth, "time of maximum depth since the run start", "s"},
+      {"arrival_time.tif", &maps.arrival_time, "first time depth exceeded the arrival threshold", "s"},
+      {"duration.tif", &maps.duration, "time with depth above the arrival threshold", "s"},
+      {"hazard.tif", &maps.hazard, "maximum hazard rating d (v + 0.5)", "m2 s-1"},
+      {"final_depth.tif", &maps.final_depth, "water depth at the end of the run", "m"}};
+  for (const auto& [name, grid, what, unit] : cogs)
+    gis::write_geotiff(out / name, to_input(*grid), dem.info.grid, {-9999.0, what, unit, history});
+
+  const pipeline::WaterBalance b = run.balance();
+  double wet_area = 0, max_depth = 0;
+  for (std::size_t c = 0; c < maps.max_depth.size(); ++c) {
+    if (!terrain.valid.data[c]) continue;
+    if (maps.final_depth.data[c] > sc.arrival_threshold_m) wet_area += terrain.dx * terrain.dy;
+    max_depth = std::max(max_depth, static_cast<double>(maps.max_depth.data[c]));
+  }
+  nlohmann::json j;
+  j["interrupted"] = interrupted;
+  j["simulated_time_s"] = run.time();
+  j["wall_time_s"] = wall_before + progress.wall_seconds();
+  j["backend"] = {{"rain", rain_backend}, {"sph", sph_backend}};
+  j["particles"] = {{"now", run.sph().particle_count()}, {"born", run.births()}, {"outflow", run.sph().outflow_count()}};
+  j["particle_spacing_m"] = sph_run.spacing_m;
+  j["volume_m3"] = {{"rain_in", physics::to_m3(b.rain_delivered)},         {"inflow_in", physics::to_m3(b.inflow_delivered)},
+                    {"water_held", physics::to_m3(b.held)},                {"outflow", physics::to_m3(b.outflow)},
+                    {"counter_remainder", physics::to_m3(b.matrix_remainder + b.inflow_remainder)},
+                    {"error", b.error_m3()},                               {"rain_in_flight", physics::to_m3(b.rain_in_flight)},
+                    {"rain_fell_outside", physics::to_m3(b.rain_outside)}};
+  j["mass_balance_closes"] = b.closes();
+  j["depth_to_sph_volume_ratio"] = ratio;
+  j["wet_area_m2"] = wet_area;
+  j["max_depth_m"] = max_depth;
+  write_text(out / "summary.json", j.dump(2) + "\n");
+  if (!interrupted) {
+    std::error_code ignored;
+    fs::remove(out / k_checkpoint, ignored);
+  }
+
+  std::cout << fmt::format("run: {:.0f} s simulated in {:.0f} s; rain in {:.4g} m3, inflow {:.4g} m3, water held {:.4g} m3, "
+                           "outflow {:.4g} m3, remainder {:.4g} m3; balance error {:.3g} m3 ({})\n",
+                           run.time(), wall_before + progress.wall_seconds(), physics::to_m3(b.rain_delivered),
+                           physics::to_m3(b.inflow_delivered), physics::to_m3(b.held), physics::to_m3(b.outflow),
+                           physics::to_m3(b.matrix_remainder + b.inflow_remainder), b.error_m3(),
+                           b.closes() ? "closes exactly" : "DOES NOT CLOSE");
+  std::cout << fmt::format("run: maps in {}: max_depth.tif, max_speed.tif, time_of_max_depth.tif, arrival_time.tif, duration.tif, "
+                           "hazard.tif, final_depth.tif; flood.nc ({} slices), mass_balance.csv, summary.json, {}\n",
+                           out.string(), nc->slice_count(), k_scenario_as_run);
+  if (interrupted) {
+    std::cerr << fmt::format("rainflood: interrupted by signal {} at t = {:.1f} s; products so far are written and "
+                             "`rainflood run --resume {}` continues\n",
+                             stop_signal(), run.time(), out.string());
+    return 130;
+  }
+  return 0;
+}
+
+}  // namespace rainflood::app

@@ -1,0 +1,201 @@
+// `rainflood run` end to end: every product exists, opens in GDAL and in xarray with the input's CRS
+// and grid, and the mass balance closes; an interrupted and resumed run equals an uninterrupted one;
+// every bad scenario value, unknown key and missing file gets its one-line error.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <sstream>
+
+#include "gis/gis_test_util.hpp"
+
+using namespace rainflood;
+using test_support::quoted;
+using test_support::run_command;
+using test_support::TempDir;
+
+namespace {
+
+const std::string k_exe = RAINFLOOD_EXE;
+const std::vector<std::string> k_maps = {"max_depth.tif", "max_speed.tif", "time_of_max_depth.tif", "arrival_time.tif",
+                                         "duration.tif",  "hazard.tif",    "final_depth.tif"};
+
+std::string read_text(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::vector<float> band_values(const std::filesystem::path& p) {
+  auto ds = test_support::gdal_open(p);
+  std::vector<float> v(static_cast<std::size_t>(ds->GetRasterXSize()) * ds->GetRasterYSize());
+  if (ds->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, ds->GetRasterXSize(), ds->GetRasterYSize(), v.data(), ds->GetRasterXSize(),
+                                     ds->GetRasterYSize(), GDT_Float32, 0, 0) != CE_None)
+    v.clear();
+  return v;
+}
+
+/// Checks every output of a finished run against its input DEM.
+void expect_complete_run(const std::filesystem::path& out, const std::filesystem::path& dem) {
+  auto input = test_support::gdal_open(dem);
+  ASSERT_TRUE(input);
+  double gt_in[6];
+  input->GetGeoTransform(gt_in);
+  for (const auto& name : k_maps) {
+    SCOPED_TRACE(name);
+    auto ds = test_support::gdal_open(out / name);
+    ASSERT_TRUE(ds) << "GDAL cannot open " << name;
+    EXPECT_EQ(ds->GetRasterXSize(), input->GetRasterXSize());
+    EXPECT_EQ(ds->GetRasterYSize(), input->GetRasterYSize());
+    double gt[6];
+    ds->GetGeoTransform(gt);
+    for (int i = 0; i < 6; ++i) EXPECT_NEAR(gt[i], gt_in[i], 1e-9 * std::max(1.0, std::abs(gt_in[i])));
+    EXPECT_TRUE(test_support::same_srs(ds->GetSpatialRef(), input->GetSpatialRef()));
+  }
+  const auto nc = test_support::gdal_open(out / "flood.nc");
+  ASSERT_TRUE(nc) << "GDAL cannot open flood.nc";
+  // xarray, as a GIS user's client.
+  const auto wkt_file = out / "input_crs.wkt";
+  {
+    char* wkt = nullptr;
+    input->GetSpatialRef()->exportToWkt(&wkt);
+    std::ofstream(wkt_file) << wkt;
+    CPLFree(wkt);
+  }
+  const auto py = run_command(std::string(RAINFLOOD_PYTHON) + " " + quoted(std::filesystem::path(RAINFLOOD_TESTS_DIR) / "cli/check_run_xarray.py") +
+                              " " + quoted(out / "flood.nc") + " --nx " + std::to_string(input->GetRasterXSize()) + " --ny " +
+                              std::to_string(input->GetRasterYSize()) + " --crs-wkt-file " + quoted(wkt_file));
+  EXPECT_EQ(py.exit_code, 0) << py.output;
+  // The mass balance closes, in the summary and in every row of mass_balance.csv.
+  const auto summary = nlohmann::json::parse(read_text(out / "summary.json"));
+  EXPECT_TRUE(summary["mass_balance_closes"].get<bool>());
+  EXPECT_EQ(summary["volume_m3"]["error"].get<double>(), 0.0);
+  std::istringstream csv(read_text(out / "mass_balance.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line.rfind("time_s,rain_in_m3,inflow_in_m3,water_held_m3,outflow_m3,counter_remainder_m3,error_m3", 0), 0u);
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    std::vector<double> f;
+    std::stringstream fields(line);
+    std::string x;
+    while (std::getline(fields, x, ',')) f.push_back(std::stod(x));
+    ASSERT_GE(f.size(), 7u);
+    EXPECT_EQ(f[6], 0.0) << line;
+    EXPECT_NEAR(f[3] + f[4] + f[5], f[1] + f[2], 1e-6 * std::max(1.0, f[1] + f[2])) << "held + outflow + remainder = in: " << line;
+  }
+  EXPECT_GE(rows, 1);
+  EXPECT_TRUE(std::filesystem::exists(out / "scenario_as_run.toml"));
+  EXPECT_FALSE(std::filesystem::exists(out / "checkpoint.bin")) << "a finished run leaves no checkpoint";
+}
+
+}  // namespace
+
+TEST(Run, SampleDemEndToEnd) {
+  TempDir dir("run_sample");
+  const auto dem = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "valley_utm33n_8m_small.tif";
+  const auto r = run_command(k_exe + " run --dem " + quoted(dem) + " --out " + quoted(dir / "out") +
+                             " --rain-mm-h 200 --rain-hours 0.01 --end-hours 0.0167 --output-every-s 20 --spacing-m 0.5"
+                             " --set sph.expected_depth_m=0.3");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  expect_complete_run(dir / "out", dem);
+  const auto summary = nlohmann::json::parse(read_text(dir / "out" / "summary.json"));
+  EXPECT_GT(summary["particles"]["now"].get<long long>(), 100) << "the storm must make water";
+  EXPECT_GT(summary["max_depth_m"].get<double>(), 0.0);
+}
+
+class RunOnSharedDem : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(RunOnSharedDem, EndToEnd) {
+  // Coarse and short: the products, their grid and CRS, and the balance are what is checked here.
+  TempDir dir("run_shared");
+  const auto dem = std::filesystem::path(RAINFLOOD_SHARED_DEMS_DIR) / GetParam();
+  const auto r = run_command(k_exe + " run --dem " + quoted(dem) + " --out " + quoted(dir / "out") +
+                             " --rain-mm-h 400 --rain-hours 0.003 --end-hours 0.005 --output-every-s 6 --spacing-m 1"
+                             " --set sph.expected_depth_m=0.2 --set carpet.cells_per_dem_cell=1 --set run.rain_dt_s=0.5");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  expect_complete_run(dir / "out", dem);
+}
+
+INSTANTIATE_TEST_SUITE_P(Dems, RunOnSharedDem,
+                         ::testing::Values("fredericton_floodplain_lidar_2m.tif", "eno_river_nc_ned_10m.tif"),
+                         [](const ::testing::TestParamInfo<std::string>& p) { return p.param.substr(0, p.param.find('_')); });
+
+TEST(Run, InterruptedAndResumedEqualsUninterrupted) {
+  TempDir dir("run_resume");
+  const auto dem = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "valley_utm33n_8m_small.tif";
+  const std::string args = " --dem " + quoted(dem) +
+                           " --rain-mm-h 200 --rain-hours 0.01 --end-hours 0.05 --output-every-s 20 --spacing-m 0.5"
+                           " --set sph.expected_depth_m=0.3";
+  const auto whole = run_command(k_exe + " run" + args + " --out " + quoted(dir / "whole"));
+  ASSERT_EQ(whole.exit_code, 0) << whole.output;
+  // SIGTERM part-way (the run takes well over 4 s on 2 cores), then --resume.
+  const auto cut = run_command("timeout --preserve-status -s TERM 4 " + k_exe + " run" + args + " --out " + quoted(dir / "cut"));
+  ASSERT_EQ(cut.exit_code, 130) << "the run must have been interrupted: " << cut.output;
+  EXPECT_NE(cut.output.find("--resume"), std::string::npos) << cut.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "cut" / "checkpoint.bin"));
+  for (const auto& name : k_maps) EXPECT_TRUE(std::filesystem::exists(dir / "cut" / name)) << "products so far: " << name;
+  const auto resumed = run_command(k_exe + " run --resume " + quoted(dir / "cut"));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(read_text(dir / "cut" / "mass_balance.csv"), read_text(dir / "whole" / "mass_balance.csv"));
+  for (const auto& name : k_maps) EXPECT_EQ(band_values(dir / "cut" / name), band_values(dir / "whole" / name)) << name;
+  auto a = test_support::gdal_open("NETCDF:\"" + (dir / "cut" / "flood.nc").string() + "\":depth");
+  auto b = test_support::gdal_open("NETCDF:\"" + (dir / "whole" / "flood.nc").string() + "\":depth");
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(a->GetRasterCount(), b->GetRasterCount());
+  const auto sa = nlohmann::json::parse(read_text(dir / "cut" / "summary.json"));
+  const auto sb = nlohmann::json::parse(read_text(dir / "whole" / "summary.json"));
+  EXPECT_EQ(sa["volume_m3"], sb["volume_m3"]);
+  EXPECT_EQ(sa["particles"], sb["particles"]);
+}
+
+TEST(Run, BadScenariosGetOneLineErrors) {
+  TempDir dir("run_bad");
+  const auto dem = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "valley_utm33n_8m_small.tif";
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return dir / name;
+  };
+  struct Case {
+    std::string args, expect;
+  };
+  const std::vector<Case> cases = {
+      {" --dem " + quoted(dem) + " --end-hours -1", "run.end_hours = -1: expected > 0 and <= 720 [h]"},
+      {" --dem " + quoted(dem) + " --set sph.manning_n=3", "sph.manning_n = 3: expected >= 0 and <= 1"},
+      {" --dem " + quoted(dem) + " --set run.backend=gpu", "run.backend = \"gpu\": expected auto | cpu | cuda"},
+      {" --dem " + quoted(dem) + " --set rain.intensity_mm_h=lots", "rain.intensity_mm_h = 'lots': expected a number"},
+      {" --dem " + quoted(dem) + " --set run.end_hourz=1", "unknown parameter 'run.end_hourz'"},
+      {" " + quoted(write("unknown.toml", "[run]\nend_hour = 1\n")) + " --dem " + quoted(dem), "unknown key 'run.end_hour'"},
+      {" " + quoted(write("section.toml", "[runs]\nend_hours = 1\n")), "unknown key 'runs.end_hours'"},
+      {" " + quoted(write("type.toml", "[run]\nend_hours = \"two\"\n")) + " --dem " + quoted(dem), "run.end_hours = \"two\": expected a number"},
+      {" " + quoted(write("syntax.toml", "[run\nend_hours = 1\n")), "syntax.toml line 1"},
+      {" " + quoted(dir / "missing.toml"), "missing.toml: no such scenario file"},
+      {" --end-hours 1", "dem.path is not set"},
+      {" --dem " + quoted(dir / "nowhere.tif"), "nowhere.tif"},
+      {" --dem " + quoted(dem) + " --hyetograph " + quoted(dir / "none.csv"), "none.csv': cannot open the file"},
+      {" " + quoted(write("inflow.toml", "[[inflow]]\nname = \"creek\"\nx = 500100\ny = 5199900\nhydrograph = \"q.csv\"\n")) +
+           " --dem " + quoted(dem),
+       "q.csv': cannot open the file"},
+      {" " + quoted(write("outside.toml", "[[inflow]]\nname = \"creek\"\nx = 1\ny = 2\nhydrograph = \"q.csv\"\n")) + " --dem " + quoted(dem),
+       "inflow 'creek': (1, 2) lies outside the DEM"},
+      {" --resume " + quoted(dir / "never_ran"), "scenario_as_run.toml: no such scenario file"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.args);
+    const auto r = run_command(k_exe + " run" + c.args + " --out " + quoted(dir / "out"));
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find(c.expect), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << "one line: " << r.output;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out" / "summary.json"));
+  }
+}
+
+TEST(Run, ScenarioReferenceInDocsMatchesTheRegistry) {
+  const auto r = run_command(k_exe + " scenario-doc");
+  ASSERT_EQ(r.exit_code, 0);
+  EXPECT_EQ(read_text(std::filesystem::path(RAINFLOOD_TESTS_DIR) / "../docs/scenario.md"), r.output)
+      << "regenerate it: rainflood scenario-doc > docs/scenario.md";
+}
