@@ -97,7 +97,10 @@ int main(int argc, char** argv) {
     short_options.push_back(run->add_option(short_flags[k].first, short_values[k],
                                             p->help + (p->unit.empty() ? "" : " [" + p->unit + "]") + " (" + p->key + ")"));
   }
-  run->footer("Every parameter: rainflood scenario-doc (docs/scenario.md).");
+  std::string keys = "\nScenario parameters (TOML [section] key, or --set section.key=value):\n";
+  for (const auto& p : scenario::registry())
+    keys += fmt::format("  {:<32} {:<10} default {:<14} {}\n", p.key, p.unit.empty() ? "-" : p.unit, p.def.empty() ? "\"\"" : p.def, p.help);
+  run->footer(keys + "Ranges and details: rainflood scenario-doc (docs/scenario.md).");
   auto* doc = cli.add_subcommand("scenario-doc", "print the scenario parameter reference (docs/scenario.md)");
 
   try {

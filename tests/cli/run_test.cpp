@@ -193,6 +193,14 @@ TEST(Run, BadScenariosGetOneLineErrors) {
   }
 }
 
+TEST(Run, HelpListsEveryRegistryParameter) {
+  const auto r = run_command(k_exe + " run --help");
+  ASSERT_EQ(r.exit_code, 0);
+  for (const char* key : {"run.end_hours", "rain.intensity_mm_h", "sph.spacing_m", "sph.manning_n", "carpet.cells_per_dem_cell",
+                          "products.arrival_threshold_m"})
+    EXPECT_NE(r.output.find(key), std::string::npos) << key;
+}
+
 TEST(Run, ScenarioReferenceInDocsMatchesTheRegistry) {
   const auto r = run_command(k_exe + " scenario-doc");
   ASSERT_EQ(r.exit_code, 0);

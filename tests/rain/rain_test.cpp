@@ -232,6 +232,29 @@ TEST_P(RainBackend, DrainTakesWholeParticlesAndKeepsTheRemainder) {
   EXPECT_TRUE(totals_after.drained == totals_before.drained + static_cast<physics::VolumeTotal>(total_births) * v);
 }
 
+TEST_P(RainBackend, SavedStateContinuesExactlyAsTheOriginal) {
+  // Checkpoints: restoring a saved state and stepping on gives the same drops and matrix, to the bit.
+  const auto t = flat_terrain(30, 20, 2.0);
+  rain::Storm storm;
+  storm.uniform = rain::Hyetograph::constant(80.0, 0.0, 600.0);
+  std::string why;
+  auto m = make_model(GetParam(), t, {}, {}, storm, why);
+  if (!m) GTEST_SKIP() << why;
+  run_until(*m, 30.0, 0.1);
+  const rain::RainState saved = m->save_state();
+  run_until(*m, 60.0, 0.1);
+  const rain::PrecipitationMatrix first = m->read_matrix();
+  const rain::DropSnapshot first_drops = m->read_drops();
+  m->restore_state(saved);
+  EXPECT_DOUBLE_EQ(m->time(), 30.0);
+  run_until(*m, 60.0, 0.1);
+  const rain::PrecipitationMatrix second = m->read_matrix();
+  EXPECT_EQ(second.hits.data, first.hits.data);
+  EXPECT_EQ(second.volume.data, first.volume.data);
+  EXPECT_EQ(m->read_drops().z, first_drops.z);
+  EXPECT_EQ(m->read_drops().carried, first_drops.carried);
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, RainBackend, ::testing::Values(Backend::Cpu, Backend::Cuda), backend_label);
 
 TEST(RainDeterminism, SameSeedSameMatrixAnyThreadCount) {
