@@ -33,6 +33,19 @@ void require(bool ok, const std::string& key, double value, const std::string& e
 
 }  // namespace
 
+rain::RainArea rain_area_of(const std::string& mask_file, const terrain::Terrain& terrain) {
+  rain::RainArea area;
+  if (!mask_file.empty()) {
+    area.kind = rain::RainArea::Kind::Mask;
+    area.mask = gis::read_area_mask(mask_file, terrain);
+  }
+  return area;
+}
+
+core::Grid<std::uint8_t> rain_cells_of(const rain::RainArea& area, const terrain::Terrain& terrain) {
+  return area.kind == rain::RainArea::Kind::Mask ? area.mask : core::Grid<std::uint8_t>(terrain.nx(), terrain.ny(), 1);
+}
+
 rain::Storm build_storm(const RainArgs& a, const terrain::Terrain& terrain, const core::Grid<std::uint8_t>& rain_cells) {
   if (!a.rain_grid.empty()) return gis::read_storm_netcdf(a.rain_grid, a.rain_grid_variable, terrain, rain_cells);
   if (!a.rain_grid_list.empty()) return gis::read_storm_raster_list(a.rain_grid_list, terrain, rain_cells);
@@ -58,14 +71,8 @@ int run_rain(const RainArgs& a, const std::string& command_line) {
   const gis::Dem dem = load_dem(a.dem);
   const terrain::Terrain& terrain = dem.terrain;
 
-  rain::RainArea area;
-  core::Grid<std::uint8_t> rain_cells(terrain.nx(), terrain.ny(), 1);
-  if (!a.area_mask.empty()) {
-    area.kind = rain::RainArea::Kind::Mask;
-    area.mask = gis::read_area_mask(a.area_mask, terrain);
-    rain_cells = area.mask;
-  }
-  rain::Storm storm = build_storm(a, terrain, rain_cells);
+  const rain::RainArea area = rain_area_of(a.area_mask, terrain);
+  rain::Storm storm = build_storm(a, terrain, rain_cells_of(area, terrain));
   rain::RainConfig config;
   config.wind_east_m_s = a.wind_east;
   config.wind_north_m_s = a.wind_north;

@@ -34,6 +34,8 @@ namespace rainflood::app {
 
 void ensure_output_dir(const std::filesystem::path& dir);
 rain::Storm build_storm(const RainArgs& a, const terrain::Terrain& terrain, const core::Grid<std::uint8_t>& rain_cells);
+rain::RainArea rain_area_of(const std::string& mask_file, const terrain::Terrain& terrain);
+core::Grid<std::uint8_t> rain_cells_of(const rain::RainArea& area, const terrain::Terrain& terrain);
 
 namespace {
 
@@ -155,14 +157,8 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   const fs::path out(sc.out);
 
   // Rain.
-  rain::RainArea area;
-  core::Grid<std::uint8_t> rain_cells(terrain.nx(), terrain.ny(), 1);
-  if (!sc.area_mask.empty()) {
-    area.kind = rain::RainArea::Kind::Mask;
-    area.mask = gis::read_area_mask(sc.area_mask, terrain);
-    rain_cells = area.mask;
-  }
-  rain::Storm storm = build_storm(rain_args_of(sc), terrain, rain_cells);
+  const rain::RainArea area = rain_area_of(sc.area_mask, terrain);
+  rain::Storm storm = build_storm(rain_args_of(sc), terrain, rain_cells_of(area, terrain));
   rain::RainConfig rc;
   rc.drop_diameter_mm = sc.drop_diameter_mm;
   rc.wind_east_m_s = sc.wind_east_m_s;
