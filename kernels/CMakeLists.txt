@@ -1,7 +1,7 @@
 # rainflood_cuda: CUDA implementations of the GPU backends, behind host-only headers.
 add_library(rainflood_cuda STATIC
   rain_cuda_model.cu
-  sph_cuda_kernels.cu
+  sph_cuda_solver.cu
 )
 target_include_directories(rainflood_cuda PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(rainflood_cuda PUBLIC rainflood_core CUDA::cudart PRIVATE rainflood_warnings)

@@ -6,6 +6,7 @@
 
 #include "core/grid.hpp"
 #include "rain/rain_model.hpp"
+#include "sph/solver.hpp"
 
 namespace rainflood::cuda {
 
@@ -28,5 +29,9 @@ double measure_copy_bandwidth(std::size_t bytes, int repeats);
 /// The CUDA backend of the rain model. Throws BackendUnavailable when no device is present.
 std::unique_ptr<rain::RainModel> make_cuda_rain_model(rain::RainSetup setup, rain::Storm storm,
                                                       const core::Grid<float>& heights, float cell_dx, float cell_dy);
+
+/// The CUDA backend of the SPH solver (the per-particle physics of physics/sph_particle.hpp).
+/// Throws BackendUnavailable when no device is present.
+std::unique_ptr<sph::Solver> make_cuda_sph_solver(const terrain::Terrain& terrain, const sph::SphConfig& config);
 
 }  // namespace rainflood::cuda

@@ -18,6 +18,16 @@ public:
   DeviceBuffer(const DeviceBuffer&) = delete;
   DeviceBuffer& operator=(const DeviceBuffer&) = delete;
   DeviceBuffer(DeviceBuffer&& o) noexcept : m_ptr(o.m_ptr), m_n(o.m_n) { o.m_ptr = nullptr; o.m_n = 0; }
+  DeviceBuffer& operator=(DeviceBuffer&& o) noexcept {
+    if (this != &o) {
+      release();
+      m_ptr = o.m_ptr;
+      m_n = o.m_n;
+      o.m_ptr = nullptr;
+      o.m_n = 0;
+    }
+    return *this;
+  }
 
   void resize(std::size_t n) {
     if (n == m_n) return;

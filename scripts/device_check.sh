@@ -21,9 +21,13 @@ echo "== ctest rc=$rc"
 if command -v compute-sanitizer >/dev/null; then
   compute-sanitizer --tool memcheck "$build/tests/rain_tests" --gtest_filter='*ThinRidge/cuda:*Drain*/cuda:*SavedState*/cuda' > "$out/memcheck.log" 2>&1
   echo "== memcheck rc=$? $(grep -E 'ERROR SUMMARY' "$out/memcheck.log")"
+  compute-sanitizer --tool memcheck "$build/tests/sph_gpu_tests" --gtest_filter='*Runaway*:*Inflow*' > "$out/memcheck_sph.log" 2>&1
+  echo "== memcheck sph rc=$? $(grep -E 'ERROR SUMMARY' "$out/memcheck_sph.log")"
+  compute-sanitizer --tool racecheck "$build/tests/sph_gpu_tests" --gtest_filter='*Runaway*' > "$out/racecheck_sph.log" 2>&1
+  echo "== racecheck sph rc=$? $(grep -E 'RACECHECK SUMMARY|ERROR SUMMARY' "$out/racecheck_sph.log")"
   compute-sanitizer --tool racecheck "$build/tests/rain_tests" --gtest_filter='*ThinRidge/cuda' > "$out/racecheck.log" 2>&1
   echo "== racecheck rc=$? $(grep -E 'RACECHECK SUMMARY|ERROR SUMMARY' "$out/racecheck.log")"
 fi
 if [[ "${SKIP_RAIN_BENCH:-}" != 1 ]]; then "$build/tests/bench/rain_bench" "$@" 2>&1 | tee "$out/rain_bench.txt"; fi
-if [[ "${SKIP_SPH_BENCH:-}" != 1 ]]; then "$build/tests/bench/sph_bench" --max-n 1e6 --seconds 2 2>&1 | tee "$out/sph_bench.txt"; fi
+if [[ "${SKIP_SPH_BENCH:-}" != 1 ]]; then "$build/tests/bench/sph_bench" --max-n 1e6 --gpu-max-n 1e7 --seconds ${SPH_BENCH_SECONDS:-2} 2>&1 | tee "$out/sph_bench.txt"; fi
 exit $rc

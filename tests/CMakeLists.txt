@@ -31,6 +31,7 @@ endfunction()
 rainflood_test(core_tests SOURCES core/philox_test.cpp core/storm_test.cpp core/terrain_test.cpp LIBS rainflood_core)
 rainflood_test(sph_tests SOURCES sph/sph_kernel_test.cpp sph/neighbour_test.cpp sph/sph_physics_test.cpp
   sph/coupling_test.cpp sph/sph_scenes.cpp LIBS rainflood_core)
+rainflood_test(sph_gpu_tests SOURCES sph/sph_gpu_parity_test.cpp sph/sph_scenes.cpp LIBS rainflood_backends)
 rainflood_test(carpet_tests SOURCES carpet/carpet_test.cpp sph/sph_scenes.cpp LIBS rainflood_core)
 rainflood_test(rain_tests SOURCES rain/rain_test.cpp rain/rain_parity_test.cpp rain/test_terrains.cpp LIBS rainflood_backends)
 

@@ -172,12 +172,12 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   std::string rain_backend;
   auto rain_model = backends::make_rain_model(backend, rain::make_rain_setup(terrain, rc, area), std::move(storm), dry,
                                               static_cast<float>(terrain.dx), static_cast<float>(terrain.dy), rain_backend);
-  // SPH (the CPU backend; the CUDA SPH backend is issue 6).
+  // SPH, on the same backend choice.
   const double budget = sc.memory_limit_gib > 0 ? sc.memory_limit_gib * 1073741824.0
                                                 : 0.8 * static_cast<double>(terrain::available_memory_bytes());
   const sph::SphConfig sph_cfg = sph_config_of(sc, terrain, budget > 0 ? budget : 8e9);
-  auto solver = sph::make_cpu_solver(terrain, sph_cfg);
-  const std::string sph_backend = solver->backend_name();
+  std::string sph_backend;
+  auto solver = backends::make_sph_solver(backend, terrain, sph_cfg, sph_backend);
   const sph::SphRun& sph_run = solver->run();
   carpet::CarpetConfig carpet_cfg;
   carpet_cfg.cells_per_dem_cell = static_cast<int>(sc.carpet_cells_per_dem_cell);
@@ -197,8 +197,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
                                "resolves it\n",
                                1000 * storm_depth, 1000 * particle_depth);
   }
-  std::cerr << "rainflood: rain backend " << rain_backend << "; SPH backend " << sph_backend
-            << (backend != backends::Backend::Cpu ? " (the GPU SPH backend is not built yet: issue 6)" : "") << "\n";
+  std::cerr << "rainflood: rain backend " << rain_backend << "; SPH backend " << sph_backend << "\n";
   std::cerr << fmt::format("rainflood: particle spacing s = {:.3f} m (V = {:.4g} m3), h = {:.3f} m, c = {:.1f} m/s, "
                            "carpet {} x {} cells of {:.3f} m\n",
                            sph_run.spacing_m, physics::to_m3(sph_run.particle_volume), sph_run.params.kernel.h,

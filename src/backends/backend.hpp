@@ -5,6 +5,7 @@
 
 #include "core/grid.hpp"
 #include "rain/rain_model.hpp"
+#include "sph/solver.hpp"
 
 namespace rainflood::backends {
 
@@ -29,5 +30,9 @@ GpuStatus gpu_status();
 std::unique_ptr<rain::RainModel> make_rain_model(Backend backend, rain::RainSetup setup, rain::Storm storm,
                                                  const core::Grid<float>& heights, float cell_dx, float cell_dy,
                                                  std::string& chosen);
+
+/// The SPH solver for `backend`, chosen as make_rain_model chooses (auto: the GPU when present).
+std::unique_ptr<sph::Solver> make_sph_solver(Backend backend, const terrain::Terrain& terrain, const sph::SphConfig& config,
+                                             std::string& chosen);
 
 }  // namespace rainflood::backends

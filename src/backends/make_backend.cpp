@@ -48,4 +48,21 @@ std::unique_ptr<rain::RainModel> make_rain_model(Backend backend, rain::RainSetu
   return model;
 }
 
+std::unique_ptr<sph::Solver> make_sph_solver(Backend backend, const terrain::Terrain& terrain, const sph::SphConfig& config,
+                                             std::string& chosen) {
+  const GpuStatus gpu = gpu_status();
+  if (backend == Backend::Cuda && !gpu.device_present)
+    throw BackendUnavailable("--backend cuda: " + (gpu.built_with_cuda ? "no usable GPU (" + gpu.detail + ")" : gpu.detail));
+  if (backend == Backend::Cuda || (backend == Backend::Auto && gpu.device_present)) {
+#if RAINFLOOD_HAS_CUDA
+    auto solver = cuda::make_cuda_sph_solver(terrain, config);
+    chosen = (backend == Backend::Auto ? "auto: " : "") + solver->backend_name();
+    return solver;
+#endif
+  }
+  auto solver = sph::make_cpu_solver(terrain, config);
+  chosen = solver->backend_name();
+  return solver;
+}
+
 }  // namespace rainflood::backends

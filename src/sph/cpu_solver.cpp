@@ -24,6 +24,16 @@ void ParticleBatch::push(float px, float py, float pz, float pvx, float pvy, flo
   vz.push_back(pvz);
 }
 
+double Solver::stable_dt_for(double max_speed, double max_acceleration) const {
+  const physics::SphParams& p = m_run.params;
+  const double h = p.kernel.h;
+  const double c = std::sqrt(static_cast<double>(p.stiffness));
+  double dt = m_run.cfl * h / (c + max_speed);
+  if (max_acceleration > 0) dt = std::min(dt, m_run.force_factor * std::sqrt(h / max_acceleration));
+  if (p.viscosity > 0) dt = std::min(dt, 0.125 * h * h * p.rho0 / p.viscosity);
+  return dt;
+}
+
 double terrain_datum(const terrain::Terrain& t) {
   double low = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < t.elevation.size(); ++i)
@@ -166,15 +176,7 @@ public:
     return out;
   }
 
-  [[nodiscard]] double stable_dt() const override {
-    const physics::SphParams& p = m_run.params;
-    const double h = p.kernel.h;
-    const double c = std::sqrt(static_cast<double>(p.stiffness));
-    double dt = m_run.cfl * h / (c + m_max_speed);
-    if (m_max_accel > 0) dt = std::min(dt, m_run.force_factor * std::sqrt(h / m_max_accel));
-    if (p.viscosity > 0) dt = std::min(dt, 0.125 * h * h * p.rho0 / p.viscosity);
-    return dt;
-  }
+  [[nodiscard]] double stable_dt() const override { return stable_dt_for(m_max_speed, m_max_accel); }
 
 private:
   struct Failure {

@@ -78,6 +78,8 @@ public:
 
 protected:
   Solver(const SphRun& run, double datum) : m_run(run), m_datum(datum) {}
+  /// min(cfl h / (c + vmax), force_factor sqrt(h / amax), 0.125 h^2 rho_0 / mu) [s]
+  [[nodiscard]] double stable_dt_for(double max_speed, double max_acceleration) const;
   SphRun m_run;
   double m_datum;
   double m_time = 0;

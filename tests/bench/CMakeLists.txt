@@ -6,4 +6,4 @@ target_link_libraries(rain_bench PRIVATE rainflood_backends rainflood_warnings)
 
 add_executable(sph_bench sph_bench.cpp)
 target_include_directories(sph_bench PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(sph_bench PRIVATE rainflood_core rainflood_warnings)
+target_link_libraries(sph_bench PRIVATE rainflood_backends rainflood_warnings)

@@ -14,6 +14,7 @@
 #include <cstring>
 #include <vector>
 
+#include "backends/backend.hpp"
 #include "sph/solver.hpp"
 
 using namespace rainflood;
@@ -34,7 +35,7 @@ struct Result {
   double steps_per_s = 0;
 };
 
-Result time_solver(std::int64_t target, double budget_s) {
+Result time_solver(std::int64_t target, double budget_s, bool gpu) {
   const double s = 0.1;
   // A square block of depth 10 s (or less for small N): side = sqrt(N / layers) particles.
   const int layers = target >= 10000 ? 10 : 5;
@@ -45,7 +46,8 @@ Result time_solver(std::int64_t target, double budget_s) {
   cfg.spacing_m = s;
   cfg.expected_depth_m = layers * s;
   cfg.edges_open = false;
-  auto solver = sph::make_cpu_solver(t, cfg);
+  std::string chosen;
+  auto solver = gpu ? backends::make_sph_solver(backends::Backend::Cuda, t, cfg, chosen) : sph::make_cpu_solver(t, cfg);
   sph::ParticleBatch b;
   for (int k = 0; k < layers; ++k)
     for (int j = 0; j < side; ++j)
@@ -69,22 +71,37 @@ Result time_solver(std::int64_t target, double budget_s) {
 
 int main(int argc, char** argv) {
   double max_n = 1e6;
+  double gpu_max_n = 1e7;
   double budget = 2.0;
   for (int a = 1; a + 1 < argc; a += 2) {
     if (!std::strcmp(argv[a], "--max-n")) max_n = std::atof(argv[a + 1]);
+    else if (!std::strcmp(argv[a], "--gpu-max-n")) gpu_max_n = std::atof(argv[a + 1]);
     else if (!std::strcmp(argv[a], "--seconds")) budget = std::atof(argv[a + 1]);
   }
+  const bool gpu = backends::gpu_status().device_present;
+  if (gpu) std::printf("sph_bench: GPU %s: the CUDA backend beside the CPU, GPU/CPU ratio in the same process\n",
+                       backends::gpu_status().device_name.c_str());
   std::printf("sph_bench: cpu-openmp, %d threads; baseline: the paper, 7600 particles x 22 steps/s = %.3g particle-steps/s\n",
               omp_get_max_threads(), 7600.0 * 22.0);
-  std::printf("%-10s %12s %18s %12s\n", "particles", "steps/s", "particle-steps/s", "vs paper");
+  std::printf("%-10s %-5s %12s %18s %12s %10s\n", "particles", "on", "steps/s", "particle-steps/s", "vs paper", "GPU/CPU");
   std::vector<double> log_n, log_t;
-  for (double n = 1e3; n <= max_n * 1.0001; n *= std::sqrt(10.0)) {
-    const Result r = time_solver(static_cast<std::int64_t>(n), budget);
-    const double rate = r.steps_per_s * static_cast<double>(r.n);
-    std::printf("%-10lld %12.2f %18.4g %11.1fx\n", static_cast<long long>(r.n), r.steps_per_s, rate, rate / (7600.0 * 22.0));
+  for (double n = 1e3; n <= std::max(max_n, gpu ? gpu_max_n : 0.0) * 1.0001; n *= std::sqrt(10.0)) {
+    double cpu_rate = 0;
+    if (n <= max_n * 1.0001) {
+      const Result r = time_solver(static_cast<std::int64_t>(n), budget, false);
+      cpu_rate = r.steps_per_s * static_cast<double>(r.n);
+      std::printf("%-10lld %-5s %12.2f %18.4g %11.1fx %10s\n", static_cast<long long>(r.n), "cpu", r.steps_per_s, cpu_rate,
+                  cpu_rate / (7600.0 * 22.0), "-");
+      log_n.push_back(std::log(static_cast<double>(r.n)));
+      log_t.push_back(std::log(1.0 / r.steps_per_s));
+    }
+    if (gpu && n <= gpu_max_n * 1.0001) {
+      const Result r = time_solver(static_cast<std::int64_t>(n), budget, true);
+      const double rate = r.steps_per_s * static_cast<double>(r.n);
+      std::printf("%-10lld %-5s %12.2f %18.4g %11.1fx %10.2f\n", static_cast<long long>(r.n), "cuda", r.steps_per_s, rate,
+                  rate / (7600.0 * 22.0), cpu_rate > 0 ? rate / cpu_rate : 0.0);
+    }
     std::fflush(stdout);
-    log_n.push_back(std::log(static_cast<double>(r.n)));
-    log_t.push_back(std::log(1.0 / r.steps_per_s));
   }
   // Least-squares slope of log(time per step) against log(N).
   const double m = static_cast<double>(log_n.size());
@@ -96,6 +113,6 @@ int main(int argc, char** argv) {
     sxy += log_n[k] * log_t[k];
   }
   const double slope = (m * sxy - sx * sy) / (m * sxx - sx * sx);
-  std::printf("sph_bench: fitted scaling exponent b = %.3f (time per step ~ N^b over %.0f sizes)\n", slope, m);
+  std::printf("sph_bench: CPU fitted scaling exponent b = %.3f (time per step ~ N^b over %.0f sizes)\n", slope, m);
   return 0;
 }

@@ -1,0 +1,408 @@
+// The CUDA backend of the SPH solver (issue 6, first part): particle state resident on the device as
+// structure of arrays; per step a stable radix sort by neighbour bucket (CUB), bucket offsets by count
+// and scan, a gather, then the shared per-particle passes of physics/sph_particle.hpp
+// (below), outflow removal by stream compaction, and one host synchronisation
+// at the end of the step for its statistics. The sort is stable and keyed as on the CPU, so neighbours
+// are visited in the CPU's order.
+#include <cub/device/device_radix_sort.cuh>
+#include <cub/device/device_scan.cuh>
+#include <cub/device/device_select.cuh>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <sstream>
+
+#include "cuda_backend.hpp"
+#include "cuda_check.cuh"
+#include "device_buffer.cuh"
+#include "physics/sph_particle.hpp"
+#include "sph/neighbour_grid.hpp"
+
+namespace rainflood::cuda {
+
+namespace {
+
+// The three passes over the shared per-particle physics, one thread per particle (grid-stride).
+__global__ void sph_density_kernel(physics::ParticleView v, physics::NeighbourGridView g, physics::BedView b,
+                                   physics::SphParams p) {
+  for (std::int64_t i = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x; i < v.n;
+       i += static_cast<std::int64_t>(gridDim.x) * blockDim.x)
+    physics::density_and_pressure(v, g, b, p, i);
+}
+
+__global__ void sph_acceleration_kernel(physics::ParticleView v, physics::NeighbourGridView g, physics::BedView b,
+                                        physics::SphParams p) {
+  for (std::int64_t i = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x; i < v.n;
+       i += static_cast<std::int64_t>(gridDim.x) * blockDim.x)
+    physics::acceleration(v, g, b, p, i);
+}
+
+__global__ void sph_integrate_kernel(physics::ParticleView v, physics::BedView b, physics::SphParams p, float dt,
+                                     std::uint8_t* fate) {
+  for (std::int64_t i = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x; i < v.n;
+       i += static_cast<std::int64_t>(gridDim.x) * blockDim.x)
+    fate[i] = static_cast<std::uint8_t>(physics::integrate_particle(v, b, p, i, dt));
+}
+
+constexpr int k_block = 256;
+unsigned blocks_for(std::int64_t n) { return static_cast<unsigned>(std::min<std::int64_t>((n + k_block - 1) / k_block, 65535 * 8)); }
+
+__device__ inline unsigned ordered(float v) {
+  const unsigned b = __float_as_uint(v);
+  return (b & 0x80000000u) ? ~b : (b | 0x80000000u);
+}
+__device__ inline float from_ordered(unsigned o) {
+  const unsigned b = (o & 0x80000000u) ? (o & 0x7FFFFFFFu) : ~o;
+  return __uint_as_float(b);
+}
+
+__global__ void bucket_keys_kernel(const float* x, const float* y, const float* z, std::int64_t n, float inv, std::uint32_t mask,
+                                   std::uint32_t* key, std::uint32_t* index, std::uint32_t* counts) {
+  for (std::int64_t i = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x; i < n; i += gridDim.x * static_cast<std::int64_t>(blockDim.x)) {
+    const std::uint32_t k = physics::hash_cell(physics::grid_coord(x[i], inv), physics::grid_coord(y[i], inv), physics::grid_coord(z[i], inv), mask);
+    key[i] = k;
+    index[i] = static_cast<std::uint32_t>(i);
+    atomicAdd(counts + k + 1, 1u);
+  }
+}
+
+__global__ void gather_kernel(const float* in, float* out, const std::uint32_t* order, std::int64_t n) {
+  for (std::int64_t i = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x; i < n; i += gridDim.x * static_cast<std::int64_t>(blockDim.x))
+    out[i] = in[order[i]];
+}
+
+__global__ void fill_kernel(unsigned* a, std::int64_t n, unsigned v) {
+  for (std::int64_t i = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x; i < n; i += gridDim.x * static_cast<std::int64_t>(blockDim.x))
+    a[i] = v;
+}
+
+__global__ void column_top_kernel(const float* x, const float* y, const float* z, std::int64_t n, float half, int nx, int ny, float dx,
+                                  float dy, unsigned* top) {
+  for (std::int64_t i = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x; i < n; i += gridDim.x * static_cast<std::int64_t>(blockDim.x)) {
+    int cx = static_cast<int>(floorf(x[i] / dx));
+    int cy = static_cast<int>(floorf(y[i] / dy));
+    cx = cx < 0 ? 0 : (cx >= nx ? nx - 1 : cx);
+    cy = cy < 0 ? 0 : (cy >= ny ? ny - 1 : cy);
+    atomicMax(top + static_cast<std::int64_t>(cy) * nx + cx, ordered(z[i] + half));
+  }
+}
+
+__global__ void top_to_float_kernel(const unsigned* bits, float* top, std::int64_t n) {
+  for (std::int64_t i = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x; i < n; i += gridDim.x * static_cast<std::int64_t>(blockDim.x))
+    top[i] = from_ordered(bits[i]);
+}
+
+/// Step statistics: [0] max |a|^2, [1] max |v|^2 (ordered bits), [2] particles that left, [3] failed index + 1.
+__global__ void stats_kernel(const physics::ParticleView v, const std::uint8_t* fate, std::uint8_t* keep, unsigned* stats) {
+  for (std::int64_t i = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x; i < v.n; i += gridDim.x * static_cast<std::int64_t>(blockDim.x)) {
+    const float a2 = v.ax[i] * v.ax[i] + v.ay[i] * v.ay[i] + v.az[i] * v.az[i];
+    atomicMax(stats + 0, ordered(physics::is_finite(a2) ? a2 : 3.0e38f));
+    const auto f = static_cast<physics::ParticleFate>(fate[i]);
+    keep[i] = f != physics::ParticleFate::Left;
+    if (f == physics::ParticleFate::Alive) atomicMax(stats + 1, ordered(v.vx[i] * v.vx[i] + v.vy[i] * v.vy[i] + v.vz[i] * v.vz[i]));
+    if (f == physics::ParticleFate::Left) atomicAdd(stats + 2, 1u);
+    if (f == physics::ParticleFate::Failed) atomicMax(stats + 3, static_cast<unsigned>(i) + 1u);
+  }
+}
+
+/// Device buffer that keeps its contents when it grows.
+template <class T>
+void grow(DeviceBuffer<T>& b, std::size_t n, std::size_t keep, cudaStream_t s) {
+  if (b.size() >= n) return;
+  DeviceBuffer<T> bigger(std::max(n, b.size() * 3 / 2 + 1024));
+  if (keep) RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(bigger.get(), b.get(), keep * sizeof(T), cudaMemcpyDeviceToDevice, s));
+  std::swap(b, bigger);
+}
+
+class CudaSolver final : public sph::Solver {
+public:
+  CudaSolver(const terrain::Terrain& t, const sph::SphRun& run, double datum) : Solver(run, datum) {
+    m_device = query_device();
+    RAINFLOOD_CUDA_CHECK(cudaStreamCreateWithFlags(&m_stream, cudaStreamNonBlocking));
+    const core::Grid<float> bed = sph::bed_elevations(t, datum);
+    m_nx = bed.nx;
+    m_ny = bed.ny;
+    m_dx = static_cast<float>(t.dx);
+    m_dy = static_cast<float>(t.dy);
+    m_bed.upload(bed.data, m_stream);
+    m_valid.upload(t.valid.data, m_stream);
+    m_top_bits.resize(bed.size());
+    m_top.resize(bed.size());
+    m_stats.resize(4);
+    RAINFLOOD_CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  }
+  ~CudaSolver() override {
+    if (m_stream) cudaStreamDestroy(m_stream);
+  }
+
+  [[nodiscard]] std::string backend_name() const override { return "cuda (" + m_device.name + ")"; }
+
+  void add_particles(const sph::ParticleBatch& b) override {
+    const std::size_t add = b.size();
+    if (add == 0) return;
+    const std::size_t n = static_cast<std::size_t>(m_n) + add;
+    const std::vector<float>* host[6] = {&b.x, &b.y, &b.z, &b.vx, &b.vy, &b.vz};
+    for (int k = 0; k < 6; ++k) {
+      grow(*m_state[k], n, static_cast<std::size_t>(m_n), m_stream);
+      RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(m_state[k]->get() + m_n, host[k]->data(), add * sizeof(float), cudaMemcpyHostToDevice, m_stream));
+    }
+    m_n = static_cast<std::int64_t>(n);
+    RAINFLOOD_CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  }
+
+  sph::StepReport step(double dt) override {
+    sph::StepReport r;
+    r.dt = dt;
+    if (m_n == 0) {
+      m_time += dt;
+      return r;
+    }
+    sort_by_bucket();
+    save();
+    unsigned failed = 0;
+    if (!substep(static_cast<float>(dt), r, true, failed)) {
+      const unsigned first = failed;
+      restore();
+      r = sph::StepReport{};
+      r.dt = dt;
+      r.retries = 1;
+      const float half = static_cast<float>(0.5 * dt);
+      if (!substep(half, r, false, failed) || !substep(half, r, false, failed)) {
+        restore();
+        float fx = 0, fy = 0;
+        RAINFLOOD_CUDA_CHECK(cudaMemcpy(&fx, m_saved[0].get() + (first - 1), sizeof(float), cudaMemcpyDeviceToHost));
+        RAINFLOOD_CUDA_CHECK(cudaMemcpy(&fy, m_saved[1].get() + (first - 1), sizeof(float), cudaMemcpyDeviceToHost));
+        std::ostringstream msg;
+        msg << "sph (cuda): particle state became non-finite or a runaway speed at t = " << m_time + dt << " s near x = " << fx
+            << " m, y = " << fy << " m (terrain cell " << static_cast<int>(std::floor(fx / m_dx)) << ", "
+            << static_cast<int>(std::floor(fy / m_dy)) << "); retrying at dt = " << half
+            << " s did not help. Use a smaller sph.cfl or a larger sph.sound_speed_m_s";
+        throw sph::NumericalError(msg.str());
+      }
+    }
+    m_time += dt;
+    m_outflow += r.outflow;
+    return r;
+  }
+
+  sph::ParticleSnapshot read_particles() override {
+    sph::ParticleSnapshot s;
+    std::vector<float>* host[6] = {&s.particles.x, &s.particles.y, &s.particles.z, &s.particles.vx, &s.particles.vy, &s.particles.vz};
+    for (int k = 0; k < 6; ++k) download_n(*m_state[k], *host[k]);
+    download_n(m_rho, s.density);
+    download_n(m_p, s.pressure);
+    return s;
+  }
+
+  [[nodiscard]] sph::SolverState save_state() const override {
+    sph::SolverState st;
+    std::vector<float>* host[6] = {&st.particles.x, &st.particles.y, &st.particles.z, &st.particles.vx, &st.particles.vy, &st.particles.vz};
+    for (int k = 0; k < 6; ++k) download_n(*m_state[k], *host[k]);
+    st.outflow = m_outflow;
+    st.time = m_time;
+    st.max_speed = m_max_speed;
+    st.max_acceleration = m_max_accel;
+    return st;
+  }
+
+  void restore_state(const sph::SolverState& st) override {
+    m_n = 0;
+    add_particles(st.particles);
+    m_outflow = st.outflow;
+    m_time = st.time;
+    m_max_speed = st.max_speed;
+    m_max_accel = st.max_acceleration;
+  }
+
+  void scale_velocities(float keep) override {
+    // Rare (relaxation of an initial fill): through the host.
+    sph::SolverState st = save_state();
+    for (auto* a : {&st.particles.vx, &st.particles.vy, &st.particles.vz})
+      for (float& v : *a) v *= keep;
+    restore_state(st);
+  }
+
+  [[nodiscard]] std::int64_t particle_count() const override { return m_n; }
+  [[nodiscard]] std::int64_t outflow_count() const override { return m_outflow; }
+
+  core::Grid<float> column_top() override {
+    update_column_top();
+    core::Grid<float> out(m_nx, m_ny);
+    m_top.download(out.data, m_stream);
+    for (auto& v : out.data) v = std::isfinite(v) ? static_cast<float>(v + m_datum) : std::numeric_limits<float>::quiet_NaN();
+    return out;
+  }
+
+  [[nodiscard]] double stable_dt() const override { return stable_dt_for(m_max_speed, m_max_accel); }
+
+private:
+  template <class T>
+  void download_n(const DeviceBuffer<T>& b, std::vector<T>& host) const {
+    host.resize(static_cast<std::size_t>(m_n));
+    if (m_n) RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(host.data(), b.get(), host.size() * sizeof(T), cudaMemcpyDeviceToHost, m_stream));
+    RAINFLOOD_CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  }
+
+  void ensure_scratch() {
+    const auto n = static_cast<std::size_t>(m_n);
+    for (auto* b : {&m_rho, &m_p, &m_ax, &m_ay, &m_az, &m_scratch}) grow(*b, n, 0, m_stream);
+    grow(m_l, 6 * n, 0, m_stream);
+    grow(m_key, n, 0, m_stream);
+    grow(m_key_sorted, n, 0, m_stream);
+    grow(m_index, n, 0, m_stream);
+    grow(m_order, n, 0, m_stream);
+    grow(m_fate, n, 0, m_stream);
+    grow(m_keep, n, 0, m_stream);
+    grow(m_count, 1, 0, m_stream);
+  }
+
+  physics::ParticleView view() {
+    return {m_x.get(), m_y.get(), m_z.get(), m_vx.get(), m_vy.get(), m_vz.get(), m_rho.get(), m_p.get(),
+            m_ax.get(), m_ay.get(), m_az.get(), m_l.get(), m_n};
+  }
+  physics::BedView bed_view() { return {m_bed.get(), m_valid.get(), m_top.get(), m_nx, m_ny, m_dx, m_dy}; }
+
+  void save() {
+    for (int k = 0; k < 6; ++k) {
+      grow(m_saved[k], static_cast<std::size_t>(m_n), 0, m_stream);
+      RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(m_saved[k].get(), m_state[k]->get(), static_cast<std::size_t>(m_n) * sizeof(float),
+                                           cudaMemcpyDeviceToDevice, m_stream));
+    }
+    m_saved_n = m_n;
+  }
+  void restore() {
+    m_n = m_saved_n;
+    for (int k = 0; k < 6; ++k)
+      RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(m_state[k]->get(), m_saved[k].get(), static_cast<std::size_t>(m_n) * sizeof(float),
+                                           cudaMemcpyDeviceToDevice, m_stream));
+  }
+
+  void sort_by_bucket() {
+    ensure_scratch();
+    const std::uint32_t table = sph::neighbour_table_size(m_n);
+    m_mask = table - 1;
+    m_offset.resize(table + 2);
+    m_offset.zero(m_stream);
+    const float inv = 1.0f / m_run.params.kernel.h;
+    bucket_keys_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(m_x.get(), m_y.get(), m_z.get(), m_n, inv, m_mask, m_key.get(),
+                                                                   m_index.get(), m_offset.get());
+    RAINFLOOD_CUDA_CHECK_LAUNCH("bucket_keys_kernel");
+    // Offsets: inclusive scan of the counts (offset[b + 1] held bucket b's count).
+    std::size_t bytes = 0;
+    RAINFLOOD_CUDA_CHECK(cub::DeviceScan::InclusiveSum(nullptr, bytes, m_offset.get(), m_offset.get(), static_cast<int>(table + 2), m_stream));
+    grow(m_temp, bytes, 0, m_stream);
+    RAINFLOOD_CUDA_CHECK(cub::DeviceScan::InclusiveSum(m_temp.get(), bytes, m_offset.get(), m_offset.get(), static_cast<int>(table + 2), m_stream));
+    // Stable sort of (key, index): ties keep the original order, as the CPU's counting sort does.
+    int bits = 1;
+    while ((1u << bits) < table && bits < 32) ++bits;
+    bytes = 0;
+    RAINFLOOD_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, bytes, m_key.get(), m_key_sorted.get(), m_index.get(), m_order.get(),
+                                                         m_n, 0, bits, m_stream));
+    grow(m_temp, bytes, 0, m_stream);
+    RAINFLOOD_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(m_temp.get(), bytes, m_key.get(), m_key_sorted.get(), m_index.get(),
+                                                         m_order.get(), m_n, 0, bits, m_stream));
+    for (int k = 0; k < 6; ++k) {
+      gather_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(m_state[k]->get(), m_scratch.get(), m_order.get(), m_n);
+      RAINFLOOD_CUDA_CHECK_LAUNCH("gather_kernel");
+      std::swap(*m_state[k], m_scratch);
+    }
+  }
+
+  void update_column_top() {
+    const std::int64_t cells = static_cast<std::int64_t>(m_nx) * m_ny;
+    const unsigned empty = 0x007FFFFFu;  // ordered bits of -inf
+    fill_kernel<<<blocks_for(cells), k_block, 0, m_stream>>>(m_top_bits.get(), cells, empty);
+    RAINFLOOD_CUDA_CHECK_LAUNCH("fill_kernel");
+    if (m_n)
+      column_top_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(m_x.get(), m_y.get(), m_z.get(), m_n, 0.5f * m_run.params.spacing, m_nx,
+                                                                    m_ny, m_dx, m_dy, m_top_bits.get());
+    RAINFLOOD_CUDA_CHECK_LAUNCH("column_top_kernel");
+    top_to_float_kernel<<<blocks_for(cells), k_block, 0, m_stream>>>(m_top_bits.get(), m_top.get(), cells);
+    RAINFLOOD_CUDA_CHECK_LAUNCH("top_to_float_kernel");
+  }
+
+  bool substep(float dt, sph::StepReport& report, bool sorted, unsigned& failed) {
+    if (m_n == 0) return true;
+    if (!sorted) sort_by_bucket();
+    update_column_top();
+    const physics::ParticleView v = view();
+    const physics::NeighbourGridView g{m_offset.get(), m_mask, 1.0f / m_run.params.kernel.h};
+    const physics::BedView b = bed_view();
+    const physics::SphParams p = m_run.params;
+    sph_density_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(v, g, b, p);
+    RAINFLOOD_CUDA_CHECK_LAUNCH("sph_density_kernel");
+    sph_acceleration_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(v, g, b, p);
+    RAINFLOOD_CUDA_CHECK_LAUNCH("sph_acceleration_kernel");
+    sph_integrate_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(v, b, p, dt, m_fate.get());
+    RAINFLOOD_CUDA_CHECK_LAUNCH("sph_integrate_kernel");
+    m_stats.zero(m_stream);
+    stats_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(v, m_fate.get(), m_keep.get(), m_stats.get());
+    RAINFLOOD_CUDA_CHECK_LAUNCH("stats_kernel");
+    std::vector<unsigned> stats;
+    m_stats.download(stats, m_stream);  // the step's one synchronisation
+    auto from = [](unsigned o) {
+      const unsigned bits = (o & 0x80000000u) ? (o & 0x7FFFFFFFu) : ~o;
+      float f;
+      std::memcpy(&f, &bits, 4);
+      return f;
+    };
+    const float a2 = stats[0] ? from(stats[0]) : 0.0f;
+    const float v2 = stats[1] ? from(stats[1]) : 0.0f;
+    if (stats[3] != 0 || !(a2 < 1.0e38f)) {
+      failed = stats[3] ? stats[3] : 1u;
+      return false;
+    }
+    if (stats[2] > 0) compact();
+    report.outflow += stats[2];
+    m_max_speed = std::sqrt(static_cast<double>(v2));
+    m_max_accel = std::sqrt(static_cast<double>(a2));
+    report.max_speed = static_cast<float>(m_max_speed);
+    report.max_acceleration = std::max(report.max_acceleration, static_cast<float>(m_max_accel));
+    return true;
+  }
+
+  /// Stream compaction of the particles still inside (stable, as on the CPU).
+  void compact() {
+    std::size_t bytes = 0;
+    RAINFLOOD_CUDA_CHECK(cub::DeviceSelect::Flagged(nullptr, bytes, m_x.get(), m_keep.get(), m_scratch.get(), m_count.get(), m_n, m_stream));
+    grow(m_temp, bytes, 0, m_stream);
+    for (int k = 0; k < 6; ++k) {
+      RAINFLOOD_CUDA_CHECK(cub::DeviceSelect::Flagged(m_temp.get(), bytes, m_state[k]->get(), m_keep.get(), m_scratch.get(), m_count.get(),
+                                                      m_n, m_stream));
+      std::swap(*m_state[k], m_scratch);
+    }
+    std::vector<int> count;
+    m_count.download(count, m_stream);
+    m_n = count[0];
+  }
+
+  DeviceInfo m_device;
+  cudaStream_t m_stream = nullptr;
+  int m_nx = 0, m_ny = 0;
+  float m_dx = 1, m_dy = 1;
+  std::int64_t m_n = 0, m_saved_n = 0;
+  DeviceBuffer<float> m_x, m_y, m_z, m_vx, m_vy, m_vz;
+  DeviceBuffer<float>* m_state[6] = {&m_x, &m_y, &m_z, &m_vx, &m_vy, &m_vz};
+  DeviceBuffer<float> m_saved[6];
+  DeviceBuffer<float> m_rho, m_p, m_ax, m_ay, m_az, m_l, m_scratch;
+  DeviceBuffer<std::uint32_t> m_key, m_key_sorted, m_index, m_order, m_offset;
+  DeviceBuffer<std::uint8_t> m_fate, m_keep;
+  DeviceBuffer<int> m_count;
+  DeviceBuffer<unsigned char> m_temp;
+  DeviceBuffer<float> m_bed, m_top;
+  DeviceBuffer<std::uint8_t> m_valid;
+  DeviceBuffer<unsigned> m_top_bits, m_stats;
+  std::uint32_t m_mask = 0;
+  std::int64_t m_outflow = 0;
+  double m_max_speed = 0, m_max_accel = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<sph::Solver> make_cuda_sph_solver(const terrain::Terrain& terrain, const sph::SphConfig& config) {
+  if (!query_device().available) throw BackendUnavailable("cuda sph: " + query_device().why_unavailable);
+  return std::make_unique<CudaSolver>(terrain, sph::make_sph_run(config), sph::terrain_datum(terrain));
+}
+
+}  // namespace rainflood::cuda
