@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "app/commands.hpp"
+#include "terrain/run_memory.hpp"
 #include "app/dem_loading.hpp"
 #include "backends/backend.hpp"
 #include "terrain/terrain.hpp"
@@ -48,7 +49,10 @@ int run_info(const DemArgs& args, bool json) {
                             {"cell_size_m", {dem.terrain.dx, dem.terrain.dy}}};
     j["run_memory"] = {{"bytes", i.memory.bytes}, {"particle_spacing_m", i.memory.particle_spacing_m},
                        {"particles", i.memory.particles}, {"drops", i.memory.drops}};
-    j["gpu"] = {{"present", gpu.device_present}, {"name", gpu.device_name}};
+    j["gpu"] = {{"present", gpu.device_present}, {"name", gpu.device_name}, {"memory_bytes", gpu.device_memory_bytes}};
+    const terrain::RunMemoryModel model;
+    j["particles_per_gib"] = {{"cpu", terrain::particles_per_gib(model.bytes_per_particle)},
+                              {"gpu", terrain::particles_per_gib(model.device_bytes_per_particle)}};
     std::cout << j.dump(2) << "\n";
     return 0;
   }
@@ -71,7 +75,14 @@ int run_info(const DemArgs& args, bool json) {
   std::cout << fmt::format("run memory  about {} at the default particle spacing {:.2f} m "
                            "({} particles for 0.1 m of water over the domain, {} rain drops)\n",
                            human_bytes(i.memory.bytes), i.memory.particle_spacing_m, i.memory.particles, i.memory.drops);
-  std::cout << fmt::format("GPU         {}\n", gpu.device_present ? gpu.device_name : "none (" + gpu.detail + ")");
+  const terrain::RunMemoryModel model;
+  std::cout << fmt::format("particles   {:.3g} per GiB of host memory (CPU backend), {:.3g} per GiB of device memory (GPU)\n",
+                           terrain::particles_per_gib(model.bytes_per_particle),
+                           terrain::particles_per_gib(model.device_bytes_per_particle));
+  std::cout << fmt::format("GPU         {}{}\n", gpu.device_present ? gpu.device_name : "none (" + gpu.detail + ")",
+                           gpu.device_present ? fmt::format(", {} of device memory: about {:.3g} particles", human_bytes(static_cast<double>(gpu.device_memory_bytes)),
+                                                            static_cast<double>(gpu.device_memory_bytes) / model.device_bytes_per_particle)
+                                              : "");
   return 0;
 }
 

@@ -159,6 +159,12 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   // Rain.
   const rain::RainArea area = rain_area_of(sc.area_mask, terrain);
   rain::Storm storm = build_storm(rain_args_of(sc), terrain, rain_cells_of(area, terrain));
+  // The storm's whole volume [m3], for the memory check below.
+  double storm_m3 = 0;
+  for (const auto& f : storm.frames)
+    for (float v : f.intensity_m_s.data)
+      if (std::isfinite(v)) storm_m3 += static_cast<double>(v) * (f.end_s - f.start_s) * terrain.dx * terrain.dy;
+  const double storm_depth_m = storm.gridded() ? 0.0 : storm.uniform.cumulative_depth_m(1e30);
   rain::RainConfig rc;
   rc.drop_diameter_mm = sc.drop_diameter_mm;
   rc.wind_east_m_s = sc.wind_east_m_s;
@@ -170,7 +176,9 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   for (std::size_t i = 0; i < dry.size(); ++i)
     if (!terrain.valid.data[i]) dry.data[i] = std::nanf("");
   std::string rain_backend;
-  auto rain_model = backends::make_rain_model(backend, rain::make_rain_setup(terrain, rc, area), std::move(storm), dry,
+  rain::RainSetup rain_setup = rain::make_rain_setup(terrain, rc, area);
+  const double rain_area_m2 = rain_setup.rain_area_m2();
+  auto rain_model = backends::make_rain_model(backend, std::move(rain_setup), std::move(storm), dry,
                                               static_cast<float>(terrain.dx), static_cast<float>(terrain.dy), rain_backend);
   // SPH, on the same backend choice.
   const double budget = sc.memory_limit_gib > 0 ? sc.memory_limit_gib * 1073741824.0
@@ -179,17 +187,38 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   std::string sph_backend;
   auto solver = backends::make_sph_solver(backend, terrain, sph_cfg, sph_backend);
   const sph::SphRun& sph_run = solver->run();
+  std::vector<sph::InflowSource> inflow_sources = inflows_of(sc, terrain);
+  // Will the water fit? The storm's whole volume (and the inflows') as particles, before the run starts.
+  {
+    double water_m3 = storm_m3 + storm_depth_m * rain_area_m2;
+    for (const auto& f : inflow_sources) water_m3 += f.hydrograph.cumulative_volume_m3(1e30);
+    const terrain::RunMemoryModel model;
+    const double particles = water_m3 / physics::to_m3(sph_run.particle_volume);
+    const bool on_gpu = sph_backend.rfind("cuda", 0) == 0 || sph_backend.find(": cuda") != std::string::npos;
+    const double per = on_gpu ? model.device_bytes_per_particle : model.bytes_per_particle;
+    const auto estimate = terrain::estimate_run_memory(terrain.nx(), terrain.ny(), terrain.dx, terrain.dy, model, sph_run.spacing_m);
+    const double grids = estimate.bytes - static_cast<double>(estimate.particles) * model.bytes_per_particle;  // all but particles
+    const double have = on_gpu ? static_cast<double>(backends::gpu_status().device_memory_bytes) : budget;
+    const double need = particles * per + (on_gpu ? 0.0 : grids);
+    if (have > 0 && need > have)
+      throw ConfigError(fmt::format("sph.spacing_m = {} m: the storm's {:.4g} m3 of water make {:.3g} particles needing {} of {} memory, "
+                                    "and {} is available; expected a coarser spacing (at least {:.3g} m) or a smaller storm",
+                                    sph_run.spacing_m, water_m3, particles, human_bytes(need), on_gpu ? "device" : "host",
+                                    human_bytes(have), sph_run.spacing_m * std::cbrt(need / have)));
+    std::cerr << fmt::format("rainflood: up to {:.3g} particles for {:.4g} m3 of water: about {} ({:.3g} particles per GiB)\n",
+                             particles, water_m3, human_bytes(particles * per), terrain::particles_per_gib(per));
+  }
   carpet::CarpetConfig carpet_cfg;
   carpet_cfg.cells_per_dem_cell = static_cast<int>(sc.carpet_cells_per_dem_cell);
   carpet::Carpet carpet(terrain, carpet_cfg, sph_run.spacing_m);
   pipeline::Coupling run(terrain, std::move(rain_model), std::move(solver),
-                         sph::InflowSet(inflows_of(sc, terrain), sph_run.particle_volume), static_cast<std::uint64_t>(sc.seed));
+                         sph::InflowSet(std::move(inflow_sources), sph_run.particle_volume), static_cast<std::uint64_t>(sc.seed));
   run.set_carpet(&carpet);
   products::FloodMaps maps(terrain, sc.arrival_threshold_m);
 
   ensure_output_dir(out);
-  if (!run.rain()->storm().gridded()) {
-    const double storm_depth = run.rain()->storm().uniform.cumulative_depth_m(1e30);
+  if (storm_depth_m > 0) {
+    const double storm_depth = storm_depth_m;
     const double particle_depth = physics::to_m3(sph_run.particle_volume) / (terrain.dx * terrain.dy);
     if (storm_depth < particle_depth)
       std::cerr << fmt::format("rainflood: warning: the storm's {:.1f} mm make less than one particle per DEM cell (one particle = "

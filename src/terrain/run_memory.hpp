@@ -8,7 +8,10 @@ namespace rainflood::terrain {
 struct RunMemoryModel {
   double reference_water_depth_m = 0.10;  ///< mean water depth over the domain the SPH must hold [m]
   int carpet_cells_per_dem_cell = 4;      ///< per side (DESIGN.md §4, paper: 2048^2 over 512^2)
-  double bytes_per_particle = 96;         ///< SPH state, sort buffers and neighbour grid share
+  double bytes_per_particle = 96;         ///< SPH state, sort buffers and neighbour grid share (CPU backend)
+  /// On the GPU: 6 state + 5 derived + 6 correction floats, 4 sort keys, 2 flags, the 6-float retry copy,
+  /// a gather buffer and the neighbour table (2 entries per particle): 132 B.
+  double device_bytes_per_particle = 132;
   double bytes_per_drop = 32;             ///< rain drop state (position, velocity, volume)
   double bytes_per_dem_cell = 64;         ///< terrain, mask, precipitation matrix, product accumulators
   double bytes_per_carpet_cell = 16;      ///< height, velocity, min terrain; quadtree adds a third
@@ -36,6 +39,9 @@ RunMemoryEstimate estimate_run_memory(std::int64_t nx, std::int64_t ny, double d
 /// budget_bytes: the sph.spacing_m = 0 default of a run.
 double particle_spacing_within_budget(std::int64_t nx, std::int64_t ny, double dx, double dy, double budget_bytes,
                                       const RunMemoryModel& model = {});
+
+/// Particles that fit in one GiB [1/GiB] at `bytes_per_particle`.
+inline double particles_per_gib(double bytes_per_particle) { return 1073741824.0 / bytes_per_particle; }
 
 /// Memory this process may still use [bytes]: MemAvailable from /proc/meminfo (or 0 when unknown).
 std::uint64_t available_memory_bytes();

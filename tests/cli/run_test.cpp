@@ -182,6 +182,8 @@ TEST(Run, BadScenariosGetOneLineErrors) {
       {" " + quoted(write("outside.toml", "[[inflow]]\nname = \"creek\"\nx = 1\ny = 2\nhydrograph = \"q.csv\"\n")) + " --dem " + quoted(dem),
        "inflow 'creek': (1, 2) lies outside the DEM"},
       {" --resume " + quoted(dir / "never_ran"), "scenario_as_run.toml: no such scenario file"},
+      {" --dem " + quoted(dem) + " --spacing-m 0.002 --rain-mm-h 500 --rain-hours 10 --set run.memory_limit_gib=1",
+       "sph.spacing_m = 0.002 m: the storm's"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.args);
