@@ -160,7 +160,6 @@ protected:
     std::vector<unsigned long long> outside;
     m_outside.download(outside, m_stream);
     st.outside = outside[0];
-    st.drained = m_drained;
     for (auto v : st.matrix.hits.data) st.hits += v;
   }
 
@@ -178,7 +177,6 @@ protected:
     m_volume.upload(st.matrix.volume.data, m_stream);
     const std::vector<unsigned long long> outside{static_cast<unsigned long long>(st.outside)};
     m_outside.upload(outside, m_stream);
-    m_drained = st.drained;
     RAINFLOOD_CUDA_CHECK(cudaStreamSynchronize(m_stream));
   }
 
@@ -232,7 +230,6 @@ private:
   DeviceBuffer<double> m_rates;
   DeviceBuffer<std::uint32_t> m_births;
   DeviceBuffer<unsigned long long> m_drained_step;
-  physics::VolumeTotal m_drained = 0;
 };
 
 }  // namespace

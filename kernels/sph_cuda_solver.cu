@@ -9,13 +9,13 @@
 #include <cub/device/device_select.cuh>
 
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <sstream>
 
 #include "cuda_backend.hpp"
 #include "cuda_check.cuh"
 #include "device_buffer.cuh"
+#include "physics/ordered_float.hpp"
 #include "physics/sph_particle.hpp"
 #include "sph/neighbour_grid.hpp"
 
@@ -48,15 +48,6 @@ __global__ void sph_integrate_kernel(physics::ParticleView v, physics::BedView b
 constexpr int k_block = 256;
 unsigned blocks_for(std::int64_t n) { return static_cast<unsigned>(std::min<std::int64_t>((n + k_block - 1) / k_block, 65535 * 8)); }
 
-__device__ inline unsigned ordered(float v) {
-  const unsigned b = __float_as_uint(v);
-  return (b & 0x80000000u) ? ~b : (b | 0x80000000u);
-}
-__device__ inline float from_ordered(unsigned o) {
-  const unsigned b = (o & 0x80000000u) ? (o & 0x7FFFFFFFu) : ~o;
-  return __uint_as_float(b);
-}
-
 __global__ void bucket_keys_kernel(const float* x, const float* y, const float* z, std::int64_t n, float inv, std::uint32_t mask,
                                    std::uint32_t* key, std::uint32_t* index, std::uint32_t* counts) {
   for (std::int64_t i = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x; i < n; i += gridDim.x * static_cast<std::int64_t>(blockDim.x)) {
@@ -84,23 +75,23 @@ __global__ void column_top_kernel(const float* x, const float* y, const float* z
     int cy = static_cast<int>(floorf(y[i] / dy));
     cx = cx < 0 ? 0 : (cx >= nx ? nx - 1 : cx);
     cy = cy < 0 ? 0 : (cy >= ny ? ny - 1 : cy);
-    atomicMax(top + static_cast<std::int64_t>(cy) * nx + cx, ordered(z[i] + half));
+    atomicMax(top + static_cast<std::int64_t>(cy) * nx + cx, physics::ordered_bits(z[i] + half));
   }
 }
 
 __global__ void top_to_float_kernel(const unsigned* bits, float* top, std::int64_t n) {
   for (std::int64_t i = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x; i < n; i += gridDim.x * static_cast<std::int64_t>(blockDim.x))
-    top[i] = from_ordered(bits[i]);
+    top[i] = physics::from_ordered_bits(bits[i]);
 }
 
 /// Step statistics: [0] max |a|^2, [1] max |v|^2 (ordered bits), [2] particles that left, [3] failed index + 1.
 __global__ void stats_kernel(const physics::ParticleView v, const std::uint8_t* fate, std::uint8_t* keep, unsigned* stats) {
   for (std::int64_t i = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x; i < v.n; i += gridDim.x * static_cast<std::int64_t>(blockDim.x)) {
     const float a2 = v.ax[i] * v.ax[i] + v.ay[i] * v.ay[i] + v.az[i] * v.az[i];
-    atomicMax(stats + 0, ordered(physics::is_finite(a2) ? a2 : 3.0e38f));
+    atomicMax(stats + 0, physics::ordered_bits(physics::is_finite(a2) ? a2 : 3.0e38f));
     const auto f = static_cast<physics::ParticleFate>(fate[i]);
     keep[i] = f != physics::ParticleFate::Left;
-    if (f == physics::ParticleFate::Alive) atomicMax(stats + 1, ordered(v.vx[i] * v.vx[i] + v.vy[i] * v.vy[i] + v.vz[i] * v.vz[i]));
+    if (f == physics::ParticleFate::Alive) atomicMax(stats + 1, physics::ordered_bits(v.vx[i] * v.vx[i] + v.vy[i] * v.vy[i] + v.vz[i] * v.vz[i]));
     if (f == physics::ParticleFate::Left) atomicAdd(stats + 2, 1u);
     if (f == physics::ParticleFate::Failed) atomicMax(stats + 3, static_cast<unsigned>(i) + 1u);
   }
@@ -311,7 +302,7 @@ private:
 
   void update_column_top() {
     const std::int64_t cells = static_cast<std::int64_t>(m_nx) * m_ny;
-    const unsigned empty = 0x007FFFFFu;  // ordered bits of -inf
+    const unsigned empty = physics::ordered_bits(-std::numeric_limits<float>::infinity());
     fill_kernel<<<blocks_for(cells), k_block, 0, m_stream>>>(m_top_bits.get(), cells, empty);
     RAINFLOOD_CUDA_CHECK_LAUNCH("fill_kernel");
     if (m_n)
@@ -341,14 +332,8 @@ private:
     RAINFLOOD_CUDA_CHECK_LAUNCH("stats_kernel");
     std::vector<unsigned> stats;
     m_stats.download(stats, m_stream);  // the step's one synchronisation
-    auto from = [](unsigned o) {
-      const unsigned bits = (o & 0x80000000u) ? (o & 0x7FFFFFFFu) : ~o;
-      float f;
-      std::memcpy(&f, &bits, 4);
-      return f;
-    };
-    const float a2 = stats[0] ? from(stats[0]) : 0.0f;
-    const float v2 = stats[1] ? from(stats[1]) : 0.0f;
+    const float a2 = stats[0] ? physics::from_ordered_bits(stats[0]) : 0.0f;
+    const float v2 = stats[1] ? physics::from_ordered_bits(stats[1]) : 0.0f;
     if (stats[3] != 0 || !(a2 < 1.0e38f)) {
       failed = stats[3] ? stats[3] : 1u;
       return false;

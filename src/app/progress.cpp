@@ -21,7 +21,7 @@ double Progress::wall_seconds() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - m_start).count();
 }
 
-void Progress::update(double t, const std::string& counts, bool force) {
+void Progress::update(double t, const std::function<std::string()>& counts, bool force) {
   const auto now = std::chrono::steady_clock::now();
   const double since = std::chrono::duration<double>(now - m_last).count();
   if (!force && since < (m_tty ? 0.5 : 5.0)) return;
@@ -30,7 +30,7 @@ void Progress::update(double t, const std::string& counts, bool force) {
   const double speed = wall > 0 ? t / wall : 0.0;
   const double eta = speed > 0 ? (m_end - t) / speed : NAN;
   const std::string line = fmt::format("sim {} / {} | wall {} | x{:.1f} real time | ETA {} | {}", clock_time(t),
-                                       clock_time(m_end), clock_time(wall), speed, clock_time(eta), counts);
+                                       clock_time(m_end), clock_time(wall), speed, clock_time(eta), counts());
   std::fprintf(stderr, m_tty ? "\r%s\033[K" : "%s\n", line.c_str());
   m_printed = true;
 }

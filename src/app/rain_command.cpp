@@ -82,11 +82,8 @@ int run_rain(const RainArgs& a, const std::string& command_line) {
   rain::RainSetup setup = rain::make_rain_setup(terrain, config, area);
   const double rain_area = setup.rain_area_m2();
 
-  core::Grid<float> heights = terrain.elevation;
-  for (std::size_t i = 0; i < heights.size(); ++i)
-    if (!terrain.valid.data[i]) heights.data[i] = std::nanf("");
   std::string chosen;
-  auto model = backends::make_rain_model(backend, std::move(setup), std::move(storm), heights,
+  auto model = backends::make_rain_model(backend, std::move(setup), std::move(storm), terrain::dry_surface(terrain),
                                          static_cast<float>(terrain.dx), static_cast<float>(terrain.dy), chosen);
   ensure_output_dir(a.out_dir);
   std::cerr << "rainflood: rain backend " << chosen << "\n";
@@ -99,10 +96,10 @@ int run_rain(const RainArgs& a, const std::string& command_line) {
   while (model->time() < end - 1e-9 && !stop_requested()) {
     const double dt = model->max_step(std::min(a.dt_s, end - model->time()));
     model->step(dt);
-    progress.update(model->time(), fmt::format("{} drops", model->setup().drop_count()));
+    progress.update(model->time(), [&] { return fmt::format("{} drops", model->setup().drop_count()); });
   }
   const rain::RainTotals totals = model->totals();
-  progress.update(model->time(), fmt::format("{} drops, {} hits", model->setup().drop_count(), totals.hits), true);
+  progress.update(model->time(), [&] { return fmt::format("{} drops, {} hits", model->setup().drop_count(), totals.hits); }, true);
   progress.finish();
   const bool interrupted = stop_requested();
 

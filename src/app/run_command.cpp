@@ -87,10 +87,9 @@ sph::SphConfig sph_config_of(const scenario::Scenario& s, const terrain::Terrain
     c.spacing_m = s.spacing_m;
   } else {
     // Half a DEM cell within [0.1, 1] m, but no coarser than a quarter of the deepest water expected (the
-    // depth resolution is about s), then coarsened in 10 % steps until the run fits the memory budget.
-    double sp = std::min(terrain::default_particle_spacing(std::sqrt(t.dx * t.dy)), std::max(0.05, 0.25 * s.expected_depth_m));
-    while (sp < 100 && terrain::estimate_run_memory(t.nx(), t.ny(), t.dx, t.dy, {}, sp).bytes > budget_bytes) sp *= 1.1;
-    c.spacing_m = sp;
+    // depth resolution is about s), then coarsened until the run fits the memory budget.
+    const double start = std::min(terrain::default_particle_spacing(std::sqrt(t.dx * t.dy)), std::max(0.05, 0.25 * s.expected_depth_m));
+    c.spacing_m = terrain::particle_spacing_within_budget(t.nx(), t.ny(), t.dx, t.dy, budget_bytes, {}, start);
   }
   c.support_factor = s.support_factor;
   c.expected_depth_m = s.expected_depth_m;
@@ -172,13 +171,10 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   rc.birth_height_m = sc.birth_height_m;
   rc.site_spacing_m = sc.site_spacing_m;
   rc.seed = static_cast<std::uint64_t>(sc.seed);
-  core::Grid<float> dry = terrain.elevation;
-  for (std::size_t i = 0; i < dry.size(); ++i)
-    if (!terrain.valid.data[i]) dry.data[i] = std::nanf("");
   std::string rain_backend;
   rain::RainSetup rain_setup = rain::make_rain_setup(terrain, rc, area);
   const double rain_area_m2 = rain_setup.rain_area_m2();
-  auto rain_model = backends::make_rain_model(backend, std::move(rain_setup), std::move(storm), dry,
+  auto rain_model = backends::make_rain_model(backend, std::move(rain_setup), std::move(storm), terrain::dry_surface(terrain),
                                               static_cast<float>(terrain.dx), static_cast<float>(terrain.dy), rain_backend);
   // SPH, on the same backend choice.
   const double budget = sc.memory_limit_gib > 0 ? sc.memory_limit_gib * 1073741824.0
@@ -274,11 +270,9 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   auto to_input = [&](const core::Grid<float>& g) { return dem.transfer.to_input(g, gis::Resampling::Bilinear); };
   double ratio = 1.0;
   auto current_state = [&]() {
-    const auto snap = run.sph().read_particles();
-    return products::water_state(terrain, carpet.depth_on_dem(), products::cell_speed(terrain, snap.particles), sc.wet_threshold_m);
+    return products::water_state(terrain, carpet.depth_on_dem(), products::cell_speed(terrain, run.particles()), sc.wet_threshold_m);
   };
-  auto write_output = [&](double t) {
-    const products::WaterState st = current_state();
+  auto write_output = [&](double t, const products::WaterState& st) {
     const auto d = to_input(st.depth), w = to_input(st.wse), v = to_input(st.speed);
     nc->append(t, {&d, &w, &v});
     last_slice = t;
@@ -323,22 +317,26 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   while (run.time() < end - 1e-9 && !stop_requested()) {
     const double dt = run.rain()->max_step(std::min({sc.rain_dt_s, next_output - run.time(), end - run.time()}));
     const pipeline::CoupledStep step = run.step(dt);
-    if (step.sph_substeps > 0) {
-      maps.sample(current_state(), run.time(), run.time() - last_sample);
-      last_sample = run.time();
+    const bool output_due = run.time() >= next_output - 1e-9;
+    if (step.sph_substeps > 0 || output_due) {
+      const products::WaterState state = current_state();  // once per step, for the maps and the output
+      if (step.sph_substeps > 0) {
+        maps.sample(state, run.time(), run.time() - last_sample);
+        last_sample = run.time();
+      }
+      if (output_due) {
+        write_output(run.time(), state);
+        next_output += sc.output_every_s;
+        checkpoint(wall_before + progress.wall_seconds());
+      }
     }
-    if (run.time() >= next_output - 1e-9) {
-      write_output(run.time());
-      next_output += sc.output_every_s;
-      checkpoint(wall_before + progress.wall_seconds());
-    }
-    progress.update(run.time(), counts());
+    progress.update(run.time(), counts);
   }
-  progress.update(run.time(), counts(), true);
+  progress.update(run.time(), counts, true);
   progress.finish();
   const bool interrupted = stop_requested();
   if (interrupted) checkpoint(wall_before + progress.wall_seconds());
-  else if (nc->slice_count() == 0 || run.time() > last_slice + 1e-9) write_output(run.time());
+  else if (nc->slice_count() == 0 || run.time() > last_slice + 1e-9) write_output(run.time(), current_state());
 
   // The maps, as COGs on the input's own grid.
   const std::vector<std::tuple<const char*, const core::Grid<float>*, const char*, const char*>> cogs = {

@@ -29,39 +29,48 @@ GpuStatus gpu_status() {
   return s;
 }
 
+namespace {
+
+/// Whether `backend` runs on the GPU here; --backend cuda without one is a BackendUnavailable error.
+bool runs_on_gpu(Backend backend, const GpuStatus& gpu) {
+  if (backend == Backend::Cuda && !gpu.device_present)
+    throw BackendUnavailable("--backend cuda: " + (gpu.built_with_cuda ? "no usable GPU (" + gpu.detail + ")" : gpu.detail));
+  return RAINFLOOD_HAS_CUDA && (backend == Backend::Cuda || (backend == Backend::Auto && gpu.device_present));
+}
+
+/// What was taken, in words; `say_why_cpu`: an auto choice without a GPU says why (once per run).
+std::string chosen_text(Backend backend, const GpuStatus& gpu, bool on_gpu, const std::string& name, bool say_why_cpu) {
+  if (backend != Backend::Auto) return name;
+  if (on_gpu) return "auto: " + name;
+  return say_why_cpu ? "auto: no GPU (" + gpu.detail + "), using " + name : name;
+}
+
+}  // namespace
+
 std::unique_ptr<rain::RainModel> make_rain_model(Backend backend, rain::RainSetup setup, rain::Storm storm,
                                                  const core::Grid<float>& heights, float cell_dx, float cell_dy,
                                                  std::string& chosen) {
   const GpuStatus gpu = gpu_status();
-  if (backend == Backend::Cuda && !gpu.device_present)
-    throw BackendUnavailable("--backend cuda: " + (gpu.built_with_cuda ? "no usable GPU (" + gpu.detail + ")" : gpu.detail));
-  if (backend == Backend::Cuda || (backend == Backend::Auto && gpu.device_present)) {
+  const bool on_gpu = runs_on_gpu(backend, gpu);
+  std::unique_ptr<rain::RainModel> model;
 #if RAINFLOOD_HAS_CUDA
-    auto model = cuda::make_cuda_rain_model(std::move(setup), std::move(storm), heights, cell_dx, cell_dy);
-    chosen = (backend == Backend::Auto ? "auto: " : "") + model->backend_name();
-    return model;
+  if (on_gpu) model = cuda::make_cuda_rain_model(std::move(setup), std::move(storm), heights, cell_dx, cell_dy);
 #endif
-  }
-  auto model = rain::make_cpu_rain_model(std::move(setup), std::move(storm), heights, cell_dx, cell_dy);
-  chosen = backend == Backend::Auto ? "auto: no GPU (" + gpu.detail + "), using " + model->backend_name()
-                                    : model->backend_name();
+  if (!model) model = rain::make_cpu_rain_model(std::move(setup), std::move(storm), heights, cell_dx, cell_dy);
+  chosen = chosen_text(backend, gpu, on_gpu, model->backend_name(), true);
   return model;
 }
 
 std::unique_ptr<sph::Solver> make_sph_solver(Backend backend, const terrain::Terrain& terrain, const sph::SphConfig& config,
                                              std::string& chosen) {
   const GpuStatus gpu = gpu_status();
-  if (backend == Backend::Cuda && !gpu.device_present)
-    throw BackendUnavailable("--backend cuda: " + (gpu.built_with_cuda ? "no usable GPU (" + gpu.detail + ")" : gpu.detail));
-  if (backend == Backend::Cuda || (backend == Backend::Auto && gpu.device_present)) {
+  const bool on_gpu = runs_on_gpu(backend, gpu);
+  std::unique_ptr<sph::Solver> solver;
 #if RAINFLOOD_HAS_CUDA
-    auto solver = cuda::make_cuda_sph_solver(terrain, config);
-    chosen = (backend == Backend::Auto ? "auto: " : "") + solver->backend_name();
-    return solver;
+  if (on_gpu) solver = cuda::make_cuda_sph_solver(terrain, config);
 #endif
-  }
-  auto solver = sph::make_cpu_solver(terrain, config);
-  chosen = solver->backend_name();
+  if (!solver) solver = sph::make_cpu_solver(terrain, config);
+  chosen = chosen_text(backend, gpu, on_gpu, solver->backend_name(), false);  // the rain already said why
   return solver;
 }
 

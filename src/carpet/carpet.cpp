@@ -6,7 +6,7 @@
 #include <limits>
 
 #include "core/error.hpp"
-#include "core/ordered_float.hpp"
+#include "physics/ordered_float.hpp"
 #include "physics/sph_particle.hpp"
 
 namespace rainflood::carpet {
@@ -59,7 +59,7 @@ Carpet::Carpet(const terrain::Terrain& terrain, const CarpetConfig& config, doub
 
 void Carpet::update(const sph::ParticleBatch& p, double datum, double dt) {
   // 1. Bin: the highest particle top (centre + s/2) per leaf.
-  const std::uint32_t empty = core::ordered_bits(k_dry);
+  const std::uint32_t empty = physics::ordered_bits(k_dry);
   std::fill(m_top_bits.begin(), m_top_bits.end(), empty);
   const auto n = static_cast<std::int64_t>(p.size());
   const auto half = static_cast<float>(0.5 * m_spacing);
@@ -68,7 +68,7 @@ void Carpet::update(const sph::ParticleBatch& p, double datum, double dt) {
   const double r2 = r * r;
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
-    const std::uint32_t mine = core::ordered_bits(p.z[i] + fdatum + half);
+    const std::uint32_t mine = physics::ordered_bits(p.z[i] + fdatum + half);
     const int x0 = std::max(0, static_cast<int>(std::floor((p.x[i] - r) / m_cdx)));
     const int x1 = std::min(m_nx - 1, static_cast<int>(std::floor((p.x[i] + r) / m_cdx)));
     const int y0 = std::max(0, static_cast<int>(std::floor((p.y[i] - r) / m_cdy)));
@@ -80,7 +80,7 @@ void Carpet::update(const sph::ParticleBatch& p, double datum, double dt) {
         // The particle's own cell always counts, however small its footprint.
         if (dx * dx + dy * dy > r2 && (ix != static_cast<int>(p.x[i] / m_cdx) || iy != static_cast<int>(p.y[i] / m_cdy)))
           continue;
-        core::atomic_max_ordered(m_top_bits[leaf(ix, iy)], mine);
+        physics::atomic_max_ordered(m_top_bits[leaf(ix, iy)], mine);
       }
   }
   // 2. Leaves: pushed up to the water top at once; where water has gone, fall under gravity.
@@ -93,7 +93,7 @@ void Carpet::update(const sph::ParticleBatch& p, double datum, double dt) {
     for (int ix = 0; ix < m_nx; ++ix) {
       const std::size_t c = leaf(ix, iy);
       if (!std::isfinite(ground[c])) continue;
-      const float floor_here = std::max(ground[c], core::from_ordered_bits(m_top_bits[c]));
+      const float floor_here = std::max(ground[c], physics::from_ordered_bits(m_top_bits[c]));
       if (floor_here >= h[c]) {
         h[c] = floor_here;
         m_velocity[c] = 0.0f;

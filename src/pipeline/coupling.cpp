@@ -28,11 +28,8 @@ Coupling::Coupling(const terrain::Terrain& terrain, std::unique_ptr<rain::RainMo
       m_sph(std::move(sph)),
       m_inflows(std::move(inflows)),
       m_seed(seed),
-      m_bed(sph::bed_elevations(terrain, m_sph->datum())) {
-  m_surface = core::Grid<float>(terrain.nx(), terrain.ny(), std::numeric_limits<float>::quiet_NaN());
-  for (std::size_t c = 0; c < m_surface.size(); ++c)
-    if (terrain.valid.data[c]) m_surface.data[c] = terrain.elevation.data[c];
-}
+      m_bed(sph::bed_elevations(terrain, m_sph->datum())),
+      m_surface(terrain::dry_surface(terrain)) {}
 
 CoupledStep Coupling::step(double dt) {
   if (m_rain) m_rain->step(dt);
@@ -41,7 +38,10 @@ CoupledStep Coupling::step(double dt) {
   const double lag = m_time - m_sph->time();
   // Step the SPH now if waiting one more rain step would exceed its stable step (DESIGN.md §1).
   if (lag + dt > m_sph->stable_dt()) catch_up();
-  const WaterBalance b = balance();
+  // The full balance() less the rain's matrix terms, which cancel (delivered = matrix remainder +
+  // drained): the same exact error, without summing the precipitation matrix every step.
+  WaterBalance b = sph_side_balance();
+  b.rain_delivered = m_rain ? m_rain->drained() : 0;
   if (!b.closes()) {
     std::ostringstream msg;
     msg << "water balance: " << b.error_m3() << " m^3 unaccounted for at t = " << m_time << " s";
@@ -76,7 +76,8 @@ void Coupling::catch_up() {
   m_last.sph_dt = sub;
 
   if (m_carpet) {
-    m_carpet->update(m_sph->read_particles().particles, m_sph->datum(), lag);
+    m_particles = m_sph->read_particles().particles;
+    m_carpet->update(m_particles, m_sph->datum(), lag);
     m_surface = m_carpet->surface_on_dem();
     if (m_rain) m_rain->set_height_field(m_surface);
   } else if (m_rain) {
@@ -96,11 +97,21 @@ void Coupling::restore_state(const State& s) {
   m_born = s.born;
   m_surface = s.surface;
   if (m_rain) m_rain->set_height_field(m_surface);
+  if (m_carpet) m_particles = m_sph->read_particles().particles;
+}
+
+WaterBalance Coupling::sph_side_balance() const {
+  WaterBalance b;
+  const physics::VolumeTotal v = m_sph->run().particle_volume;
+  b.inflow_delivered = m_inflows.delivered();
+  b.inflow_remainder = m_inflows.remainder();
+  b.held = static_cast<physics::VolumeTotal>(m_sph->particle_count()) * v;
+  b.outflow = static_cast<physics::VolumeTotal>(m_sph->outflow_count()) * v;
+  return b;
 }
 
 WaterBalance Coupling::balance() {
-  WaterBalance b;
-  const physics::VolumeTotal v = m_sph->run().particle_volume;
+  WaterBalance b = sph_side_balance();
   if (m_rain) {
     const rain::RainTotals t = m_rain->totals();
     b.rain_delivered = t.delivered;
@@ -108,10 +119,6 @@ WaterBalance Coupling::balance() {
     b.rain_outside = t.outside;
     b.matrix_remainder = t.delivered - t.drained;
   }
-  b.inflow_delivered = m_inflows.delivered();
-  b.inflow_remainder = m_inflows.remainder();
-  b.held = static_cast<physics::VolumeTotal>(m_sph->particle_count()) * v;
-  b.outflow = static_cast<physics::VolumeTotal>(m_sph->outflow_count()) * v;
   return b;
 }
 

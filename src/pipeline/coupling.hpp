@@ -53,7 +53,13 @@ public:
   [[nodiscard]] const sph::InflowSet& inflows() const { return m_inflows; }
   /// Uses the carpet (updated after every SPH catch-up) as the rain's collision surface instead of the
   /// highest particle per DEM cell. The carpet must outlive the coupling.
-  void set_carpet(carpet::Carpet* carpet) { m_carpet = carpet; }
+  void set_carpet(carpet::Carpet* carpet) {
+    m_carpet = carpet;
+    m_particles = m_sph->read_particles().particles;
+  }
+  /// With a carpet: the particles as the carpet last saw them, which is the solver's state (it moves
+  /// only in a catch-up), so products need not copy them again (a device download on the GPU).
+  [[nodiscard]] const sph::ParticleBatch& particles() const { return m_particles; }
   /// Particles born so far (rain and inflow).
   [[nodiscard]] std::int64_t births() const { return m_born; }
   /// The collision height field last given to the rain: max(terrain, water top), NaN at nodata.
@@ -72,11 +78,14 @@ public:
 
 private:
   void catch_up();
+  /// The inflow and particle terms of the balance (no rain terms).
+  [[nodiscard]] WaterBalance sph_side_balance() const;
 
   const terrain::Terrain& m_terrain;
   std::unique_ptr<rain::RainModel> m_rain;
   std::unique_ptr<sph::Solver> m_sph;
   carpet::Carpet* m_carpet = nullptr;
+  sph::ParticleBatch m_particles;
   sph::InflowSet m_inflows;
   std::uint64_t m_seed;
   core::Grid<float> m_bed;      ///< above the solver datum

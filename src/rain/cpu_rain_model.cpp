@@ -69,7 +69,6 @@ protected:
     st.drops = read_drops();
     st.matrix = read_matrix();
     st.outside = m_outside;
-    st.drained = m_drained;
     st.hits = m_hit_count;
   }
 
@@ -86,7 +85,6 @@ protected:
     m_hits = st.matrix.hits;
     m_volume = st.matrix.volume;
     m_outside = st.outside;
-    m_drained = st.drained;
     m_hit_count = st.hits;
   }
 
@@ -138,7 +136,6 @@ private:
   core::Grid<std::uint32_t> m_hits;
   core::Grid<physics::VolumeCount> m_volume;
   physics::VolumeTotal m_outside = 0;
-  physics::VolumeTotal m_drained = 0;
   std::uint64_t m_hit_count = 0;
 };
 

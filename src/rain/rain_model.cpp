@@ -104,6 +104,7 @@ void RainModel::step(double dt) {
 RainState RainModel::save_state() {
   RainState st;
   save_arrays(st);
+  st.drained = m_drained;
   st.time = m_time;
   st.step = m_step;
   return st;
@@ -111,6 +112,7 @@ RainState RainModel::save_state() {
 
 void RainModel::restore_state(const RainState& st) {
   restore_arrays(st);
+  m_drained = st.drained;
   m_time = st.time;
   m_step = st.step;
   m_frame = -2;  // gridded storms: the rates of the frame at m_time are uploaded again on the next step

@@ -84,6 +84,8 @@ public:
   [[nodiscard]] const RainSetup& setup() const { return m_setup; }
   [[nodiscard]] const Storm& storm() const { return m_storm; }
   [[nodiscard]] std::uint32_t steps_taken() const { return m_step; }
+  /// Volume taken out as SPH particles so far [counts]; kept on the host by every backend.
+  [[nodiscard]] physics::VolumeTotal drained() const { return m_drained; }
 
 protected:
   /// Initial fill of the atmosphere; backends call it once their buffers exist.
@@ -91,13 +93,14 @@ protected:
   virtual void advance(const physics::RainStepParams& params) = 0;
   /// Replaces the per-site gain rates [counts/s] (gridded storms; empty = uniform).
   virtual void upload_site_rates(const std::vector<double>& rates) = 0;
-  /// Backend part of save_state / restore_state: drops, matrix and the counters.
+  /// Backend part of save_state / restore_state: drops, matrix and the backend's own counters.
   virtual void save_arrays(RainState& state) = 0;
   virtual void restore_arrays(const RainState& state) = 0;
   [[nodiscard]] const std::vector<double>& site_rates() const { return m_site_rates; }
 
   RainSetup m_setup;
   Storm m_storm;
+  physics::VolumeTotal m_drained = 0;  ///< drain_particles adds to it
   float m_cell_dx;
   float m_cell_dy;
 

@@ -8,18 +8,9 @@
 
 #include "core/csv.hpp"
 #include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace rainflood::rain {
-namespace {
-
-std::string num(double v) {
-  std::ostringstream out;
-  out << v;
-  return out.str();
-}
-
-}  // namespace
-
 Hyetograph::Hyetograph(std::vector<HyetographPoint> points, Interpolation interpolation, const std::string& source)
     : m_points(std::move(points)), m_interp(interpolation) {
   for (std::size_t k = 0; k < m_points.size(); ++k) {
@@ -27,10 +18,10 @@ Hyetograph::Hyetograph(std::vector<HyetographPoint> points, Interpolation interp
     if (!std::isfinite(p.time_s) || !std::isfinite(p.intensity_mm_h))
       throw ConfigError(source + ": point " + std::to_string(k + 1) + " is not a finite number");
     if (p.intensity_mm_h < 0)
-      throw ConfigError(source + ": intensity " + num(p.intensity_mm_h) + " mm/h at t = " + num(p.time_s) +
+      throw ConfigError(source + ": intensity " + core::format_number(p.intensity_mm_h) + " mm/h at t = " + core::format_number(p.time_s) +
                         " s is negative; expected >= 0");
     if (k > 0 && !(p.time_s > m_points[k - 1].time_s))
-      throw ConfigError(source + ": time " + num(p.time_s) + " s does not follow " + num(m_points[k - 1].time_s) +
+      throw ConfigError(source + ": time " + core::format_number(p.time_s) + " s does not follow " + core::format_number(m_points[k - 1].time_s) +
                         " s; expected strictly increasing times");
   }
   m_cumulative.assign(m_points.size(), 0.0);
@@ -44,7 +35,7 @@ Hyetograph::Hyetograph(std::vector<HyetographPoint> points, Interpolation interp
 
 Hyetograph Hyetograph::constant(double intensity_mm_h, double start_s, double end_s) {
   if (!(end_s > start_s))
-    throw ConfigError("rain: end time " + num(end_s) + " s must be after start time " + num(start_s) + " s");
+    throw ConfigError("rain: end time " + core::format_number(end_s) + " s must be after start time " + core::format_number(start_s) + " s");
   return Hyetograph({{start_s, intensity_mm_h}, {end_s, 0.0}}, Interpolation::Step, "rain");
 }
 
@@ -105,16 +96,16 @@ void Storm::validate(const std::string& source) const {
   for (std::size_t k = 0; k < frames.size(); ++k) {
     const auto& f = frames[k];
     if (!(f.end_s > f.start_s))
-      throw ConfigError(source + ": frame " + std::to_string(k + 1) + " ends at " + num(f.end_s) +
-                        " s, not after its start " + num(f.start_s) + " s");
+      throw ConfigError(source + ": frame " + std::to_string(k + 1) + " ends at " + core::format_number(f.end_s) +
+                        " s, not after its start " + core::format_number(f.start_s) + " s");
     if (k > 0 && f.start_s < frames[k - 1].end_s)
-      throw ConfigError(source + ": frame " + std::to_string(k + 1) + " starts at " + num(f.start_s) +
-                        " s, before the previous frame ends (" + num(frames[k - 1].end_s) +
+      throw ConfigError(source + ": frame " + std::to_string(k + 1) + " starts at " + core::format_number(f.start_s) +
+                        " s, before the previous frame ends (" + core::format_number(frames[k - 1].end_s) +
                         " s); expected times in order");
     for (float v : f.intensity_m_s.data)
       if (v < 0)
         throw ConfigError(source + ": frame " + std::to_string(k + 1) + " holds a negative intensity (" +
-                          num(v * 3.6e6) + " mm/h); expected >= 0");
+                          core::format_number(v * 3.6e6) + " mm/h); expected >= 0");
   }
 }
 

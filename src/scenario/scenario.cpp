@@ -5,15 +5,10 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 
 namespace rainflood::scenario {
 namespace {
-
-std::string num(double v) {
-  std::ostringstream o;
-  o << v;
-  return o.str();
-}
 
 std::string quoted(const std::string& s) {
   std::string out = "\"";
@@ -31,7 +26,7 @@ std::string range_text(const Parameter& p) {
     return s;
   }
   if (p.kind != "number" && p.kind != "integer") return "";
-  return (p.min_exclusive ? "> " : ">= ") + num(p.min) + " and <= " + num(p.max);
+  return (p.min_exclusive ? "> " : ">= ") + core::format_number(p.min) + " and <= " + core::format_number(p.max);
 }
 
 [[noreturn]] void bad(const std::string& where, const Parameter& p, const std::string& value, const std::string& expected) {
@@ -44,8 +39,8 @@ double as_number(const Parameter& p, const Value& v, const std::string& where) {
   else if (const auto* i = std::get_if<std::int64_t>(&v)) x = static_cast<double>(*i);
   else bad(where, p, std::holds_alternative<bool>(v) ? (std::get<bool>(v) ? "true" : "false") : quoted(std::get<std::string>(v)), "a number");
   const bool low_ok = p.min_exclusive ? x > p.min : x >= p.min;
-  if (!std::isfinite(x) || !low_ok || x > p.max) bad(where, p, num(x), range_text(p));
-  if (p.kind == "integer" && x != std::floor(x)) bad(where, p, num(x), "an integer");
+  if (!std::isfinite(x) || !low_ok || x > p.max) bad(where, p, core::format_number(x), range_text(p));
+  if (p.kind == "integer" && x != std::floor(x)) bad(where, p, core::format_number(x), "an integer");
   return x;
 }
 
@@ -67,13 +62,13 @@ Parameter number(std::string key, std::string unit, T Scenario::*member, double 
   p.key = std::move(key);
   p.unit = std::move(unit);
   p.kind = std::is_same_v<T, double> ? "number" : "integer";
-  p.def = num(def);
+  p.def = core::format_number(def);
   p.min = min;
   p.max = max;
   p.min_exclusive = min_exclusive;
   p.help = std::move(help);
   p.set = [member, p](Scenario& s, const Value& v, const std::string& where) { s.*member = static_cast<T>(as_number(p, v, where)); };
-  p.get = [member](const Scenario& s) { return num(static_cast<double>(s.*member)); };
+  p.get = [member](const Scenario& s) { return core::format_number(static_cast<double>(s.*member)); };
   return p;
 }
 
@@ -190,8 +185,8 @@ void validate(const Scenario& s) {
   if (storms > 1)
     throw ConfigError("scenario: rain.hyetograph, rain.grid and rain.grid_list exclude each other; " + std::to_string(storms) + " are set");
   if (s.output_every_s > s.end_hours * 3600.0)
-    throw ConfigError("scenario: run.output_every_s = " + num(s.output_every_s) + " s is longer than the run (" +
-                      num(s.end_hours * 3600.0) + " s); expected <= run.end_hours x 3600");
+    throw ConfigError("scenario: run.output_every_s = " + core::format_number(s.output_every_s) + " s is longer than the run (" +
+                      core::format_number(s.end_hours * 3600.0) + " s); expected <= run.end_hours x 3600");
   for (const auto& f : s.inflows)
     if (f.hydrograph.empty()) throw ConfigError("scenario: inflow '" + f.name + "': hydrograph is not set; expected a CSV file");
 }
@@ -209,8 +204,8 @@ std::string to_toml(const Scenario& s) {
     out << p.key.substr(p.key.find('.') + 1) << " = " << p.get(s) << "\n";
   }
   for (const auto& f : s.inflows)
-    out << "\n[[inflow]]\nname = " << quoted(f.name) << "\nx = " << num(f.x) << "\ny = " << num(f.y) << "\nx_end = " << num(f.x_end)
-        << "\ny_end = " << num(f.y_end) << "\nhydrograph = " << quoted(f.hydrograph) << "\ninterpolation = " << quoted(f.interpolation)
+    out << "\n[[inflow]]\nname = " << quoted(f.name) << "\nx = " << core::format_number(f.x) << "\ny = " << core::format_number(f.y) << "\nx_end = " << core::format_number(f.x_end)
+        << "\ny_end = " << core::format_number(f.y_end) << "\nhydrograph = " << quoted(f.hydrograph) << "\ninterpolation = " << quoted(f.interpolation)
         << "\n";
   return out.str();
 }

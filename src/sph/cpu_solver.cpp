@@ -9,7 +9,7 @@
 #include <limits>
 #include <sstream>
 
-#include "core/ordered_float.hpp"
+#include "physics/ordered_float.hpp"
 #include "sph/neighbour_grid.hpp"
 #include "sph/solver.hpp"
 
@@ -231,7 +231,7 @@ private:
 
   void update_column_top() {
     const auto n = static_cast<std::int64_t>(m_x.size());
-    const std::uint32_t empty = core::ordered_bits(-std::numeric_limits<float>::infinity());
+    const std::uint32_t empty = physics::ordered_bits(-std::numeric_limits<float>::infinity());
     std::fill(m_top_bits.begin(), m_top_bits.end(), empty);
     const float half = 0.5f * m_run.params.spacing;
     const int nx = m_bed.nx;
@@ -240,11 +240,11 @@ private:
     for (std::int64_t i = 0; i < n; ++i) {
       const int cx = std::clamp(static_cast<int>(std::floor(m_x[i] / m_dx)), 0, nx - 1);
       const int cy = std::clamp(static_cast<int>(std::floor(m_y[i] / m_dy)), 0, ny - 1);
-      const std::uint32_t mine = core::ordered_bits(m_z[i] + half);
-      core::atomic_max_ordered(m_top_bits[static_cast<std::size_t>(cy) * nx + cx], mine);
+      const std::uint32_t mine = physics::ordered_bits(m_z[i] + half);
+      physics::atomic_max_ordered(m_top_bits[static_cast<std::size_t>(cy) * nx + cx], mine);
     }
 #pragma omp parallel for schedule(static)
-    for (std::size_t c = 0; c < m_top.size(); ++c) m_top[c] = core::from_ordered_bits(m_top_bits[c]);
+    for (std::size_t c = 0; c < m_top.size(); ++c) m_top[c] = physics::from_ordered_bits(m_top_bits[c]);
   }
 
   /// One leapfrog step; false (with m_failure set) when a particle failed.

@@ -6,18 +6,13 @@
 
 #include "core/csv.hpp"
 #include "core/error.hpp"
+#include "core/text.hpp"
 #include "sph/births.hpp"
 
 namespace rainflood::sph {
 namespace {
 
 constexpr double k_m3_s_as_mm_h = 3.6e6;  // q [m^3/s] stored as an "intensity" whose m/s value is q
-
-std::string num(double v) {
-  std::ostringstream out;
-  out << v;
-  return out.str();
-}
 
 }  // namespace
 
@@ -28,10 +23,10 @@ Hydrograph::Hydrograph(std::vector<HydrographPoint> points, rain::Interpolation 
     if (!std::isfinite(p.time_s) || !std::isfinite(p.discharge_m3_s))
       throw ConfigError(source + ": point " + std::to_string(k + 1) + " is not a finite number");
     if (p.discharge_m3_s < 0)
-      throw ConfigError(source + ": discharge " + num(p.discharge_m3_s) + " m^3/s at t = " + num(p.time_s) +
+      throw ConfigError(source + ": discharge " + core::format_number(p.discharge_m3_s) + " m^3/s at t = " + core::format_number(p.time_s) +
                         " s is negative; expected >= 0");
     if (k > 0 && !(p.time_s > points[k - 1].time_s))
-      throw ConfigError(source + ": time " + num(p.time_s) + " s does not follow " + num(points[k - 1].time_s) +
+      throw ConfigError(source + ": time " + core::format_number(p.time_s) + " s does not follow " + core::format_number(points[k - 1].time_s) +
                         " s; expected strictly increasing times");
     series.push_back({p.time_s, p.discharge_m3_s * k_m3_s_as_mm_h});
   }

@@ -28,8 +28,8 @@ RunMemoryEstimate estimate_run_memory(std::int64_t nx, std::int64_t ny, double d
 }
 
 double particle_spacing_within_budget(std::int64_t nx, std::int64_t ny, double dx, double dy, double budget_bytes,
-                                      const RunMemoryModel& model) {
-  double s = default_particle_spacing(std::sqrt(dx * dy));
+                                      const RunMemoryModel& model, double start_spacing_m) {
+  double s = start_spacing_m > 0 ? start_spacing_m : default_particle_spacing(std::sqrt(dx * dy));
   // Coarsen by 10 % steps until the run fits; the grids alone may not fit, so stop at 100 m.
   while (s < 100.0 && estimate_run_memory(nx, ny, dx, dy, model, s).bytes > budget_bytes) s *= 1.1;
   return s;

@@ -35,10 +35,10 @@ struct RunMemoryEstimate {
 RunMemoryEstimate estimate_run_memory(std::int64_t nx, std::int64_t ny, double dx, double dy,
                                       const RunMemoryModel& model = {}, double spacing_m = 0);
 
-/// The default particle spacing [m] coarsened (in 10 % steps) until the run's estimate fits within
-/// budget_bytes: the sph.spacing_m = 0 default of a run.
+/// `start_spacing_m` (0: default_particle_spacing) coarsened in 10 % steps until the run's estimate fits
+/// within budget_bytes: the sph.spacing_m = 0 default of a run.
 double particle_spacing_within_budget(std::int64_t nx, std::int64_t ny, double dx, double dy, double budget_bytes,
-                                      const RunMemoryModel& model = {});
+                                      const RunMemoryModel& model = {}, double start_spacing_m = 0);
 
 /// Particles that fit in one GiB [1/GiB] at `bytes_per_particle`.
 inline double particles_per_gib(double bytes_per_particle) { return 1073741824.0 / bytes_per_particle; }

@@ -23,4 +23,11 @@ TerrainStats compute_stats(const Terrain& t) {
   return s;
 }
 
+core::Grid<float> dry_surface(const Terrain& t) {
+  core::Grid<float> h = t.elevation;
+  for (std::size_t i = 0; i < h.size(); ++i)
+    if (!t.valid.data[i]) h.data[i] = std::numeric_limits<float>::quiet_NaN();
+  return h;
+}
+
 }  // namespace rainflood::terrain

@@ -38,4 +38,7 @@ struct TerrainStats {
 
 TerrainStats compute_stats(const Terrain& t);
 
+/// The dry collision surface of the rain: the elevations [m], NaN at nodata.
+core::Grid<float> dry_surface(const Terrain& t);
+
 }  // namespace rainflood::terrain

@@ -18,13 +18,6 @@ terrain::Terrain flat_terrain(int nx, int ny, double cell, float z) {
   return t;
 }
 
-core::Grid<float> dry_carpet(const terrain::Terrain& t) {
-  core::Grid<float> h = t.elevation;
-  for (std::size_t i = 0; i < h.size(); ++i)
-    if (!t.valid.data[i]) h.data[i] = std::nanf("");
-  return h;
-}
-
 std::unique_ptr<rain::RainModel> make_model(backends::Backend backend, const terrain::Terrain& t,
                                             const rain::RainConfig& config, const rain::RainArea& area,
                                             rain::Storm storm, std::string& why) {
@@ -36,7 +29,7 @@ std::unique_ptr<rain::RainModel> make_model(backends::Backend backend, const ter
     }
   }
   std::string chosen;
-  return backends::make_rain_model(backend, rain::make_rain_setup(t, config, area), std::move(storm), dry_carpet(t),
+  return backends::make_rain_model(backend, rain::make_rain_setup(t, config, area), std::move(storm), terrain::dry_surface(t),
                                    static_cast<float>(t.dx), static_cast<float>(t.dy), chosen);
 }
 

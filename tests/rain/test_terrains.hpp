@@ -11,9 +11,6 @@ namespace rainflood::test_support {
 /// nx x ny cells of `cell` metres, all at elevation z.
 terrain::Terrain flat_terrain(int nx, int ny, double cell, float z = 100.0f);
 
-/// The terrain's elevations, NaN at nodata: the dry carpet.
-core::Grid<float> dry_carpet(const terrain::Terrain& t);
-
 /// A rain model on `backend` over `t`; nullptr (and `why` set) when that backend is absent here.
 std::unique_ptr<rain::RainModel> make_model(backends::Backend backend, const terrain::Terrain& t,
                                             const rain::RainConfig& config, const rain::RainArea& area,

@@ -15,13 +15,11 @@ using test_support::test_config;
 
 namespace {
 
-core::Grid<float> dry_heights(const terrain::Terrain& t) { return t.elevation; }
-
 std::unique_ptr<rain::RainModel> cpu_rain(const terrain::Terrain& t, rain::Storm storm) {
   rain::RainConfig rc;
   rc.birth_height_m = 5.0;
   rc.birth_jitter_m = 2.0;
-  return rain::make_cpu_rain_model(rain::make_rain_setup(t, rc, rain::RainArea{}), std::move(storm), dry_heights(t),
+  return rain::make_cpu_rain_model(rain::make_rain_setup(t, rc, rain::RainArea{}), std::move(storm), terrain::dry_surface(t),
                                    static_cast<float>(t.dx), static_cast<float>(t.dy));
 }
 
