@@ -4,7 +4,9 @@
 #include <memory>
 #include <string>
 
+#include "carpet/carpet.hpp"
 #include "core/grid.hpp"
+#include "pipeline/hand_off.hpp"
 #include "rain/rain_model.hpp"
 #include "sph/solver.hpp"
 
@@ -26,6 +28,9 @@ DeviceInfo query_device();
 /// Device-to-device copy bandwidth [bytes read + written per second], `bytes` per copy.
 double measure_copy_bandwidth(std::size_t bytes, int repeats);
 
+/// Single-precision arithmetic rate [flop/s] by a fused multiply-add loop (an FMA counts 2).
+double measure_fp32_rate();
+
 /// The CUDA backend of the rain model. Throws BackendUnavailable when no device is present.
 std::unique_ptr<rain::RainModel> make_cuda_rain_model(rain::RainSetup setup, rain::Storm storm,
                                                       const core::Grid<float>& heights, float cell_dx, float cell_dy);
@@ -33,5 +38,14 @@ std::unique_ptr<rain::RainModel> make_cuda_rain_model(rain::RainSetup setup, rai
 /// The CUDA backend of the SPH solver (the per-particle physics of physics/sph_particle.hpp).
 /// Throws BackendUnavailable when no device is present.
 std::unique_ptr<sph::Solver> make_cuda_sph_solver(const terrain::Terrain& terrain, const sph::SphConfig& config);
+
+/// The CUDA carpet: the same layout and per-leaf physics as carpet::CpuCarpet, bit for bit.
+std::unique_ptr<carpet::Carpet> make_cuda_carpet(const terrain::Terrain& terrain, const carpet::CarpetConfig& config,
+                                                 double particle_spacing);
+
+/// The device-resident hand-off when the rain (or none), the solver and the carpet (or none) are all
+/// CUDA backends; nullptr otherwise.
+std::unique_ptr<pipeline::HandOff> make_device_hand_off(const terrain::Terrain& terrain, rain::RainModel* rain, sph::Solver& sph,
+                                                        carpet::Carpet* carpet);
 
 }  // namespace rainflood::cuda

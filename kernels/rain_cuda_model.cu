@@ -8,6 +8,7 @@
 #include "cuda_backend.hpp"
 #include "cuda_check.cuh"
 #include "device_buffer.cuh"
+#include "device_resident.cuh"
 #include "physics/rain_drop.hpp"
 
 namespace rainflood::cuda {
@@ -60,7 +61,7 @@ constexpr int k_block = 256;
 
 unsigned grid_for(std::int64_t n) { return static_cast<unsigned>((n + k_block - 1) / k_block); }
 
-class CudaRainModel final : public rain::RainModel {
+class CudaRainModel final : public rain::RainModel, public DeviceRainAccess {
 public:
   CudaRainModel(rain::RainSetup setup, rain::Storm storm, const core::Grid<float>& heights, float cell_dx,
                 float cell_dy)
@@ -110,6 +111,15 @@ public:
   }
 
   core::Grid<std::uint32_t> drain_particles(VolumeCount particle_volume) override {
+    (void)drain_particles_on_device(particle_volume);
+    core::Grid<std::uint32_t> out(m_nx, m_ny);
+    m_births.download(out.data, m_stream);
+    return out;
+  }
+
+  [[nodiscard]] cudaStream_t device_stream() const override { return m_stream; }
+
+  [[nodiscard]] const std::uint32_t* drain_particles_on_device(VolumeCount particle_volume) override {
     const std::int64_t cells = static_cast<std::int64_t>(m_nx) * m_ny;
     m_births.resize(static_cast<std::size_t>(cells));
     m_drained_step.resize(1);
@@ -117,12 +127,15 @@ public:
     drain_particles_kernel<<<grid_for(cells), k_block, 0, m_stream>>>(m_volume.get(), m_births.get(), cells,
                                                                       particle_volume, m_drained_step.get());
     RAINFLOOD_CUDA_CHECK_LAUNCH("drain_particles_kernel");
-    core::Grid<std::uint32_t> out(m_nx, m_ny);
-    m_births.download(out.data, m_stream);
     std::vector<unsigned long long> drained;
-    m_drained_step.download(drained, m_stream);
+    m_drained_step.download(drained, m_stream);  // 8 bytes, for the host's exact balance
     m_drained += drained[0];
-    return out;
+    return m_births.get();
+  }
+
+  void set_height_field_on_device(const float* heights, cudaStream_t producer) override {
+    order_streams(producer, m_stream);
+    RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(m_heights.get(), heights, m_heights.size() * sizeof(float), cudaMemcpyDeviceToDevice, m_stream));
   }
 
   rain::DropSnapshot read_drops() override {
@@ -263,26 +276,6 @@ DeviceInfo query_device() {
     if (cudaMemGetInfo(&free_bytes, &total) == cudaSuccess) info.free_bytes = free_bytes;
   });
   return info;
-}
-
-double measure_copy_bandwidth(std::size_t bytes, int repeats) {
-  DeviceBuffer<unsigned char> a(bytes);
-  DeviceBuffer<unsigned char> b(bytes);
-  RAINFLOOD_CUDA_CHECK(cudaMemset(a.get(), 1, bytes));
-  RAINFLOOD_CUDA_CHECK(cudaMemcpy(b.get(), a.get(), bytes, cudaMemcpyDeviceToDevice));  // warm-up
-  cudaEvent_t start, stop;
-  RAINFLOOD_CUDA_CHECK(cudaEventCreate(&start));
-  RAINFLOOD_CUDA_CHECK(cudaEventCreate(&stop));
-  RAINFLOOD_CUDA_CHECK(cudaEventRecord(start));
-  for (int r = 0; r < repeats; ++r)
-    RAINFLOOD_CUDA_CHECK(cudaMemcpy(b.get(), a.get(), bytes, cudaMemcpyDeviceToDevice));
-  RAINFLOOD_CUDA_CHECK(cudaEventRecord(stop));
-  RAINFLOOD_CUDA_CHECK(cudaEventSynchronize(stop));
-  float ms = 0;
-  RAINFLOOD_CUDA_CHECK(cudaEventElapsedTime(&ms, start, stop));
-  cudaEventDestroy(start);
-  cudaEventDestroy(stop);
-  return 2.0 * static_cast<double>(bytes) * repeats / (ms * 1e-3);  // bytes read + written per second
 }
 
 std::unique_ptr<rain::RainModel> make_cuda_rain_model(rain::RainSetup setup, rain::Storm storm,

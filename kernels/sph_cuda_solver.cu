@@ -9,12 +9,17 @@
 #include <cub/device/device_select.cuh>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
 #include <limits>
 #include <sstream>
 
 #include "cuda_backend.hpp"
 #include "cuda_check.cuh"
 #include "device_buffer.cuh"
+#include "device_resident.cuh"
+#include "physics/birth_place.hpp"
 #include "physics/ordered_float.hpp"
 #include "physics/sph_particle.hpp"
 #include "sph/neighbour_grid.hpp"
@@ -97,6 +102,25 @@ __global__ void stats_kernel(const physics::ParticleView v, const std::uint8_t* 
   }
 }
 
+/// Births of one step, one thread per terrain cell: births[c] particles at offset[c] (exclusive scan),
+/// placed exactly as sph::place_births places them on the host, at rest.
+__global__ void place_births_kernel(const std::uint32_t* births, const std::uint32_t* offset, physics::BedView b,
+                                    physics::BirthPattern pattern, std::int64_t first, float* x, float* y, float* z, float* vx,
+                                    float* vy, float* vz) {
+  const std::int64_t cells = static_cast<std::int64_t>(b.nx) * b.ny;
+  for (std::int64_t c = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x; c < cells; c += gridDim.x * static_cast<std::int64_t>(blockDim.x)) {
+    const std::uint32_t count = births[c];
+    if (count == 0) continue;
+    const int cx = static_cast<int>(c % b.nx), cy = static_cast<int>(c / b.nx);
+    const float top = b.column_top[c];  // above datum, -inf where dry
+    for (std::uint32_t k = 0; k < count; ++k) {
+      const std::int64_t i = first + offset[c] + k;
+      physics::birth_position(pattern, b, top, cx, cy, static_cast<std::uint32_t>(c), k, x[i], y[i], z[i]);
+      vx[i] = vy[i] = vz[i] = 0.0f;
+    }
+  }
+}
+
 /// Device buffer that keeps its contents when it grows.
 template <class T>
 void grow(DeviceBuffer<T>& b, std::size_t n, std::size_t keep, cudaStream_t s) {
@@ -106,7 +130,51 @@ void grow(DeviceBuffer<T>& b, std::size_t n, std::size_t keep, cudaStream_t s) {
   std::swap(b, bigger);
 }
 
-class CudaSolver final : public sph::Solver {
+/// Optional per-phase timing (RAINFLOOD_SPH_PROFILE=1): CUDA events between the phases of every
+/// step, summed and printed to stderr when the solver goes. Off, it costs nothing.
+class PhaseProfile {
+public:
+  enum Phase { Sort, Save, Tops, Density, Acceleration, Integrate, Stats, Count };
+  explicit PhaseProfile(cudaStream_t s) : m_stream(s) {
+    const char* env = std::getenv("RAINFLOOD_SPH_PROFILE");
+    m_on = env && env[0] == '1';
+    if (m_on)
+      for (auto& e : m_events) RAINFLOOD_CUDA_CHECK(cudaEventCreate(&e));
+  }
+  ~PhaseProfile() {
+    if (!m_on) return;
+    double total = 0;
+    for (double t : m_ms) total += t;
+    static const char* names[] = {"sort+gather", "save", "column tops", "density", "acceleration", "integrate", "stats+sync"};
+    std::fprintf(stderr, "sph cuda profile: %lld steps, %.3f ms per step:", static_cast<long long>(m_steps), m_steps ? total / m_steps : 0.0);
+    for (int k = 0; k < Count; ++k) std::fprintf(stderr, " %s %.1f%%", names[k], total > 0 ? 100 * m_ms[k] / total : 0.0);
+    std::fprintf(stderr, "\n");
+    for (auto& e : m_events) cudaEventDestroy(e);
+  }
+  /// Marks the start of `phase` (and the end of the one before); mark(Count) ends the step.
+  void mark(int phase) {
+    if (m_on) RAINFLOOD_CUDA_CHECK(cudaEventRecord(m_events[phase], m_stream));
+  }
+  /// After the step's synchronisation: adds the phases marked in it.
+  void add_step(int first, int last) {
+    if (!m_on) return;
+    for (int k = first; k < last; ++k) {
+      float ms = 0;
+      RAINFLOOD_CUDA_CHECK(cudaEventElapsedTime(&ms, m_events[k], m_events[k + 1]));
+      m_ms[k] += ms;
+    }
+    ++m_steps;
+  }
+
+private:
+  cudaStream_t m_stream;
+  bool m_on = false;
+  cudaEvent_t m_events[Count + 1] = {};
+  double m_ms[Count] = {};
+  std::int64_t m_steps = 0;
+};
+
+class CudaSolver final : public sph::Solver, public DeviceSphAccess {
 public:
   CudaSolver(const terrain::Terrain& t, const sph::SphRun& run, double datum) : Solver(run, datum) {
     m_device = query_device();
@@ -114,10 +182,13 @@ public:
     const core::Grid<float> bed = sph::bed_elevations(t, datum);
     m_nx = bed.nx;
     m_ny = bed.ny;
+    m_cell_dx = t.dx;
+    m_cell_dy = t.dy;
     m_dx = static_cast<float>(t.dx);
     m_dy = static_cast<float>(t.dy);
     m_bed.upload(bed.data, m_stream);
     m_valid.upload(t.valid.data, m_stream);
+    m_profile = std::make_unique<PhaseProfile>(m_stream);
     m_top_bits.resize(bed.size());
     m_top.resize(bed.size());
     m_stats.resize(4);
@@ -128,6 +199,33 @@ public:
   }
 
   [[nodiscard]] std::string backend_name() const override { return "cuda (" + m_device.name + ")"; }
+
+  [[nodiscard]] cudaStream_t device_stream() const override { return m_stream; }
+  [[nodiscard]] DeviceParticles device_particles() override { return {m_x.get(), m_y.get(), m_z.get(), m_n}; }
+
+  std::int64_t add_births_on_device(const std::uint32_t* births, std::uint64_t seed, std::uint32_t step) override {
+    const std::int64_t cells = static_cast<std::int64_t>(m_nx) * m_ny;
+    update_column_top();  // births start on the water there now, as on the host
+    // Exclusive offsets by an inclusive scan into [1, cells]; the last entry is the total.
+    m_birth_offset.resize(static_cast<std::size_t>(cells) + 1);
+    m_birth_offset.zero(m_stream);
+    std::size_t bytes = 0;
+    RAINFLOOD_CUDA_CHECK(cub::DeviceScan::InclusiveSum(nullptr, bytes, births, m_birth_offset.get() + 1, cells, m_stream));
+    grow(m_temp, bytes, 0, m_stream);
+    RAINFLOOD_CUDA_CHECK(cub::DeviceScan::InclusiveSum(m_temp.get(), bytes, births, m_birth_offset.get() + 1, cells, m_stream));
+    std::uint32_t total = 0;
+    RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(&total, m_birth_offset.get() + cells, sizeof(total), cudaMemcpyDeviceToHost, m_stream));
+    RAINFLOOD_CUDA_CHECK(cudaStreamSynchronize(m_stream));  // the one host read: how much to grow
+    if (total == 0) return 0;
+    const std::size_t n = static_cast<std::size_t>(m_n) + total;
+    for (int k = 0; k < 6; ++k) grow(*m_state[k], n, static_cast<std::size_t>(m_n), m_stream);
+    const physics::BirthPattern pattern = physics::birth_pattern(m_cell_dx, m_cell_dy, m_run.spacing_m, seed, step);
+    place_births_kernel<<<blocks_for(cells), k_block, 0, m_stream>>>(births, m_birth_offset.get(), bed_view(), pattern, m_n, m_x.get(),
+                                                                      m_y.get(), m_z.get(), m_vx.get(), m_vy.get(), m_vz.get());
+    RAINFLOOD_CUDA_CHECK_LAUNCH("place_births_kernel");
+    m_n = static_cast<std::int64_t>(n);
+    return total;
+  }
 
   void add_particles(const sph::ParticleBatch& b) override {
     const std::size_t add = b.size();
@@ -149,7 +247,9 @@ public:
       m_time += dt;
       return r;
     }
+    m_profile->mark(PhaseProfile::Sort);
     sort_by_bucket();
+    m_profile->mark(PhaseProfile::Save);
     save();
     unsigned failed = 0;
     if (!substep(static_cast<float>(dt), r, true, failed)) {
@@ -237,7 +337,7 @@ private:
 
   void ensure_scratch() {
     const auto n = static_cast<std::size_t>(m_n);
-    for (auto* b : {&m_rho, &m_p, &m_ax, &m_ay, &m_az, &m_scratch}) grow(*b, n, 0, m_stream);
+    for (auto* b : {&m_rho, &m_p, &m_inv_rho, &m_p_rho2, &m_ax, &m_ay, &m_az, &m_scratch}) grow(*b, n, 0, m_stream);
     grow(m_l, 6 * n, 0, m_stream);
     grow(m_key, n, 0, m_stream);
     grow(m_key_sorted, n, 0, m_stream);
@@ -250,7 +350,7 @@ private:
 
   physics::ParticleView view() {
     return {m_x.get(), m_y.get(), m_z.get(), m_vx.get(), m_vy.get(), m_vz.get(), m_rho.get(), m_p.get(),
-            m_ax.get(), m_ay.get(), m_az.get(), m_l.get(), m_n};
+            m_ax.get(), m_ay.get(), m_az.get(), m_l.get(), m_inv_rho.get(), m_p_rho2.get(), m_n};
   }
   physics::BedView bed_view() { return {m_bed.get(), m_valid.get(), m_top.get(), m_nx, m_ny, m_dx, m_dy}; }
 
@@ -316,22 +416,29 @@ private:
   bool substep(float dt, sph::StepReport& report, bool sorted, unsigned& failed) {
     if (m_n == 0) return true;
     if (!sorted) sort_by_bucket();
+    m_profile->mark(PhaseProfile::Tops);
     update_column_top();
+    m_profile->mark(PhaseProfile::Density);
     const physics::ParticleView v = view();
     const physics::NeighbourGridView g{m_offset.get(), m_mask, 1.0f / m_run.params.kernel.h};
     const physics::BedView b = bed_view();
     const physics::SphParams p = m_run.params;
     sph_density_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(v, g, b, p);
     RAINFLOOD_CUDA_CHECK_LAUNCH("sph_density_kernel");
+    m_profile->mark(PhaseProfile::Acceleration);
     sph_acceleration_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(v, g, b, p);
     RAINFLOOD_CUDA_CHECK_LAUNCH("sph_acceleration_kernel");
+    m_profile->mark(PhaseProfile::Integrate);
     sph_integrate_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(v, b, p, dt, m_fate.get());
     RAINFLOOD_CUDA_CHECK_LAUNCH("sph_integrate_kernel");
+    m_profile->mark(PhaseProfile::Stats);
     m_stats.zero(m_stream);
     stats_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(v, m_fate.get(), m_keep.get(), m_stats.get());
     RAINFLOOD_CUDA_CHECK_LAUNCH("stats_kernel");
     std::vector<unsigned> stats;
+    m_profile->mark(PhaseProfile::Count);
     m_stats.download(stats, m_stream);  // the step's one synchronisation
+    m_profile->add_step(sorted ? PhaseProfile::Sort : PhaseProfile::Tops, PhaseProfile::Count);
     const float a2 = stats[0] ? physics::from_ordered_bits(stats[0]) : 0.0f;
     const float v2 = stats[1] ? physics::from_ordered_bits(stats[1]) : 0.0f;
     if (stats[3] != 0 || !(a2 < 1.0e38f)) {
@@ -340,8 +447,9 @@ private:
     }
     if (stats[2] > 0) compact();
     report.outflow += stats[2];
-    m_max_speed = std::sqrt(static_cast<double>(v2));
-    m_max_accel = std::sqrt(static_cast<double>(a2));
+    // Single-precision roots, as the CPU backend takes them: the stable step must round the same.
+    m_max_speed = std::sqrt(v2);
+    m_max_accel = std::sqrt(a2);
     report.max_speed = static_cast<float>(m_max_speed);
     report.max_acceleration = std::max(report.max_acceleration, static_cast<float>(m_max_accel));
     return true;
@@ -364,14 +472,16 @@ private:
 
   DeviceInfo m_device;
   cudaStream_t m_stream = nullptr;
+  std::unique_ptr<PhaseProfile> m_profile;
   int m_nx = 0, m_ny = 0;
   float m_dx = 1, m_dy = 1;
+  double m_cell_dx = 1, m_cell_dy = 1;  ///< [m], as the host births take them
   std::int64_t m_n = 0, m_saved_n = 0;
   DeviceBuffer<float> m_x, m_y, m_z, m_vx, m_vy, m_vz;
   DeviceBuffer<float>* m_state[6] = {&m_x, &m_y, &m_z, &m_vx, &m_vy, &m_vz};
   DeviceBuffer<float> m_saved[6];
-  DeviceBuffer<float> m_rho, m_p, m_ax, m_ay, m_az, m_l, m_scratch;
-  DeviceBuffer<std::uint32_t> m_key, m_key_sorted, m_index, m_order, m_offset;
+  DeviceBuffer<float> m_rho, m_p, m_inv_rho, m_p_rho2, m_ax, m_ay, m_az, m_l, m_scratch;
+  DeviceBuffer<std::uint32_t> m_key, m_key_sorted, m_index, m_order, m_offset, m_birth_offset;
   DeviceBuffer<std::uint8_t> m_fate, m_keep;
   DeviceBuffer<int> m_count;
   DeviceBuffer<unsigned char> m_temp;

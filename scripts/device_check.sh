@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # On the GPU machine (no GDAL, no netCDF): build the core, the CUDA backends, their tests and the
 # benchmarks from source in one go, run the tests and the benchmarks. Logs go to $OUT when set.
-# Usage: bash scripts/device_check.sh [bench args...]
+# Usage: bash scripts/device_check.sh [rain bench args...]
+# Env: CTEST_REGEX (only the tests it matches), SKIP_RAIN_BENCH=1, SKIP_SPH_BENCH=1, SPH_BENCH_SECONDS,
+#      SPH_BENCH_MIN_N, SPH_BENCH_CPU_MAX_N
 set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 out=${OUT:-$root/device_out}
@@ -15,19 +17,19 @@ echo "== build ok"
 # Four tests at a time, each with a quarter of the cores: OpenMP threads must not oversubscribe.
 jobs=4
 threads=$(( $(nproc) / jobs )); ((threads < 1)) && threads=1
-(cd "$build" && OMP_NUM_THREADS=$threads ctest --output-on-failure -j $jobs --timeout 300 > "$out/ctest.log" 2>&1); rc=$?
+(cd "$build" && OMP_NUM_THREADS=$threads ctest --output-on-failure -j $jobs --timeout 300 ${CTEST_REGEX:+-R "$CTEST_REGEX"} > "$out/ctest.log" 2>&1); rc=$?
 grep -E "tests passed|Failed|Skipped|\*\*\*" "$out/ctest.log" | head -40
 echo "== ctest rc=$rc"
 if command -v compute-sanitizer >/dev/null; then
   compute-sanitizer --tool memcheck "$build/tests/rain_tests" --gtest_filter='*ThinRidge/cuda:*Drain*/cuda:*SavedState*/cuda' > "$out/memcheck.log" 2>&1
   echo "== memcheck rc=$? $(grep -E 'ERROR SUMMARY' "$out/memcheck.log")"
-  compute-sanitizer --tool memcheck "$build/tests/sph_gpu_tests" --gtest_filter='*Runaway*:*Inflow*' > "$out/memcheck_sph.log" 2>&1
+  compute-sanitizer --tool memcheck "$build/tests/sph_gpu_tests" --gtest_filter='*Runaway*:*Inflow*:CarpetGpuParity.*:HandOffGpu.*' > "$out/memcheck_sph.log" 2>&1
   echo "== memcheck sph rc=$? $(grep -E 'ERROR SUMMARY' "$out/memcheck_sph.log")"
-  compute-sanitizer --tool racecheck "$build/tests/sph_gpu_tests" --gtest_filter='*Runaway*' > "$out/racecheck_sph.log" 2>&1
+  compute-sanitizer --tool racecheck "$build/tests/sph_gpu_tests" --gtest_filter='*Runaway*:CarpetGpuParity.*' > "$out/racecheck_sph.log" 2>&1
   echo "== racecheck sph rc=$? $(grep -E 'RACECHECK SUMMARY|ERROR SUMMARY' "$out/racecheck_sph.log")"
   compute-sanitizer --tool racecheck "$build/tests/rain_tests" --gtest_filter='*ThinRidge/cuda' > "$out/racecheck.log" 2>&1
   echo "== racecheck rc=$? $(grep -E 'RACECHECK SUMMARY|ERROR SUMMARY' "$out/racecheck.log")"
 fi
 if [[ "${SKIP_RAIN_BENCH:-}" != 1 ]]; then "$build/tests/bench/rain_bench" "$@" 2>&1 | tee "$out/rain_bench.txt"; fi
-if [[ "${SKIP_SPH_BENCH:-}" != 1 ]]; then "$build/tests/bench/sph_bench" --max-n 1e6 --gpu-max-n 1e7 --seconds ${SPH_BENCH_SECONDS:-2} 2>&1 | tee "$out/sph_bench.txt"; fi
+if [[ "${SKIP_SPH_BENCH:-}" != 1 ]]; then RAINFLOOD_SPH_PROFILE=1 "$build/tests/bench/sph_bench" --min-n ${SPH_BENCH_MIN_N:-1e5} --max-n ${SPH_BENCH_CPU_MAX_N:-1e6} --gpu-max-n 1e7 --seconds ${SPH_BENCH_SECONDS:-2} 2>&1 | tee "$out/sph_bench.txt"; fi
 exit $rc

@@ -19,6 +19,7 @@ add_library(rainflood_core STATIC
   sph/births.cpp
   sph/inflow.cpp
   pipeline/coupling.cpp
+  pipeline/hand_off.cpp
   carpet/carpet.cpp
   products/flood_products.cpp
   scenario/scenario.cpp

@@ -206,10 +206,12 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   }
   carpet::CarpetConfig carpet_cfg;
   carpet_cfg.cells_per_dem_cell = static_cast<int>(sc.carpet_cells_per_dem_cell);
-  carpet::Carpet carpet(terrain, carpet_cfg, sph_run.spacing_m);
+  const std::unique_ptr<carpet::Carpet> carpet_model = backends::make_carpet(backend, terrain, carpet_cfg, sph_run.spacing_m);
+  carpet::Carpet& carpet = *carpet_model;
   pipeline::Coupling run(terrain, std::move(rain_model), std::move(solver),
                          sph::InflowSet(std::move(inflow_sources), sph_run.particle_volume), static_cast<std::uint64_t>(sc.seed));
   run.set_carpet(&carpet);
+  run.set_hand_off(backends::make_hand_off(terrain, run.rain(), run.sph(), &carpet));
   products::FloodMaps maps(terrain, sc.arrival_threshold_m);
 
   ensure_output_dir(out);
@@ -222,7 +224,8 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
                                "resolves it\n",
                                1000 * storm_depth, 1000 * particle_depth);
   }
-  std::cerr << "rainflood: rain backend " << rain_backend << "; SPH backend " << sph_backend << "\n";
+  std::cerr << "rainflood: rain backend " << rain_backend << "; SPH backend " << sph_backend << "; carpet "
+            << carpet.backend_name() << "; hand-off on the " << run.hand_off().where() << "\n";
   std::cerr << fmt::format("rainflood: particle spacing s = {:.3f} m (V = {:.4g} m3), h = {:.3f} m, c = {:.1f} m/s, "
                            "carpet {} x {} cells of {:.3f} m\n",
                            sph_run.spacing_m, physics::to_m3(sph_run.particle_volume), sph_run.params.kernel.h,

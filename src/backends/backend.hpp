@@ -3,7 +3,9 @@
 #include <memory>
 #include <string>
 
+#include "carpet/carpet.hpp"
 #include "core/grid.hpp"
+#include "pipeline/hand_off.hpp"
 #include "rain/rain_model.hpp"
 #include "sph/solver.hpp"
 
@@ -34,5 +36,14 @@ std::unique_ptr<rain::RainModel> make_rain_model(Backend backend, rain::RainSetu
 /// The SPH solver for `backend`, chosen as make_rain_model chooses (auto: the GPU when present).
 std::unique_ptr<sph::Solver> make_sph_solver(Backend backend, const terrain::Terrain& terrain, const sph::SphConfig& config,
                                              std::string& chosen);
+
+/// The carpet for `backend`, chosen as make_sph_solver chooses.
+std::unique_ptr<carpet::Carpet> make_carpet(Backend backend, const terrain::Terrain& terrain, const carpet::CarpetConfig& config,
+                                            double particle_spacing);
+
+/// The hand-off between rain, SPH and carpet: on the device when all three are CUDA backends
+/// (nothing but the births count crosses to the host), else through host copies.
+std::unique_ptr<pipeline::HandOff> make_hand_off(const terrain::Terrain& terrain, rain::RainModel* rain, sph::Solver& sph,
+                                                 carpet::Carpet* carpet);
 
 }  // namespace rainflood::backends

@@ -74,4 +74,22 @@ std::unique_ptr<sph::Solver> make_sph_solver(Backend backend, const terrain::Ter
   return solver;
 }
 
+std::unique_ptr<carpet::Carpet> make_carpet(Backend backend, const terrain::Terrain& terrain, const carpet::CarpetConfig& config,
+                                            double particle_spacing) {
+#if RAINFLOOD_HAS_CUDA
+  if (runs_on_gpu(backend, gpu_status())) return cuda::make_cuda_carpet(terrain, config, particle_spacing);
+#else
+  (void)runs_on_gpu(backend, gpu_status());
+#endif
+  return carpet::make_cpu_carpet(terrain, config, particle_spacing);
+}
+
+std::unique_ptr<pipeline::HandOff> make_hand_off(const terrain::Terrain& terrain, rain::RainModel* rain, sph::Solver& sph,
+                                                 carpet::Carpet* carpet) {
+#if RAINFLOOD_HAS_CUDA
+  if (auto device = cuda::make_device_hand_off(terrain, rain, sph, carpet)) return device;
+#endif
+  return pipeline::make_host_hand_off(terrain, rain, sph, carpet);
+}
+
 }  // namespace rainflood::backends

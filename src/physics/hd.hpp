@@ -5,3 +5,10 @@
 #else
 #define RAINFLOOD_HD
 #endif
+
+/// Unrolls the loop that follows on the GPU (registers instead of local memory); nothing on the CPU.
+#if defined(__CUDA_ARCH__)
+#define RAINFLOOD_UNROLL _Pragma("unroll")
+#else
+#define RAINFLOOD_UNROLL
+#endif

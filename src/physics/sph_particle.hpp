@@ -48,6 +48,8 @@ struct ParticleView {
   float* ay;
   float* az;
   float* l;  ///< per particle 6 floats: the symmetric gradient correction L = M^-1 (xx, yy, zz, xy, xz, yz)
+  float* inv_rho;  ///< 1 / rho [m^3/kg], from the density pass
+  float* p_rho2;   ///< p / rho^2 as p (1/rho) (1/rho) [m^5/(kg s^2)], from the density pass
   std::int64_t n;
 };
 
@@ -61,43 +63,54 @@ struct NeighbourGridView {
 
 RAINFLOOD_HD inline int grid_coord(float v, float inv_cell) { return static_cast<int>(floorf(v * inv_cell)); }
 
+/// Bits 0..2 of v spread to bits 0, 3, 6.
+RAINFLOOD_HD inline std::uint32_t spread_3_bits(std::uint32_t v) { return (v & 1u) | ((v & 2u) << 2) | ((v & 4u) << 4); }
+
+/// The bucket of cell (cx, cy, cz): cells are grouped in tiles of 8 x 8 x 8, whose 512 cells take
+/// consecutive buckets in Morton order (so that neighbouring cells sit close in memory once the
+/// particles are sorted by bucket), and the tiles are scattered over the table by a spatial hash
+/// (so that a wide, shallow domain still spreads over the whole table). Negative coordinates wrap
+/// consistently (two's complement: the tile is the floor of c / 8).
 RAINFLOOD_HD inline std::uint32_t hash_cell(int cx, int cy, int cz, std::uint32_t mask) {
-  return ((static_cast<std::uint32_t>(cx) * 73856093u) ^ (static_cast<std::uint32_t>(cy) * 19349663u) ^
-          (static_cast<std::uint32_t>(cz) * 83492791u)) &
-         mask;
+  const auto ux = static_cast<std::uint32_t>(cx);
+  const auto uy = static_cast<std::uint32_t>(cy);
+  const auto uz = static_cast<std::uint32_t>(cz);
+  const std::uint32_t tile = ((ux >> 3) * 73856093u) ^ ((uy >> 3) * 19349663u) ^ ((uz >> 3) * 83492791u);
+  const std::uint32_t local = spread_3_bits(ux & 7u) | (spread_3_bits(uy & 7u) << 1) | (spread_3_bits(uz & 7u) << 2);
+  return ((tile << 9) | local) & mask;
 }
 
 /// Calls f(j, dx, dy, dz, r2) for every particle j (i itself included) with |r - r_j| < h, where
-/// (dx, dy, dz) = r - r_j. Each neighbour is visited once: a bucket shared by two of the 27 cells
-/// yields only the particles whose own cell is the one being visited.
+/// (dx, dy, dz) = r - r_j. Every particle within h lies in one of the 27 cells around i's (cells are
+/// h wide), so each distinct bucket of those cells is scanned once, and the distance alone decides:
+/// a particle of another cell that shares a bucket is either beyond h or one of the 27 cells' own.
 template <class F>
 RAINFLOOD_HD inline void for_each_neighbour(const NeighbourGridView& g, const ParticleView& v, float xi, float yi,
                                             float zi, float h2, F&& f) {
   const int cx = grid_coord(xi, g.inv_cell);
   const int cy = grid_coord(yi, g.inv_cell);
   const int cz = grid_coord(zi, g.inv_cell);
-  for (int oz = -1; oz <= 1; ++oz)
-    for (int oy = -1; oy <= 1; ++oy)
-      for (int ox = -1; ox <= 1; ++ox) {
-        const int nx = cx + ox;
-        const int ny = cy + oy;
-        const int nz = cz + oz;
-        const std::uint32_t b = hash_cell(nx, ny, nz, g.table_mask);
+  std::uint32_t seen[27];
+  RAINFLOOD_UNROLL
+  for (int c = 0; c < 27; ++c) {
+        const int ox = c % 3 - 1;
+        const int oy = (c / 3) % 3 - 1;
+        const int oz = c / 9 - 1;
+        const std::uint32_t b = hash_cell(cx + ox, cy + oy, cz + oz, g.table_mask);
+        bool again = false;
+        RAINFLOOD_UNROLL
+        for (int k = 0; k < c; ++k) again = again || seen[k] == b;
+        seen[c] = b;
+        if (again) continue;
         const std::uint32_t end = g.bucket_offset[b + 1];
         for (std::uint32_t j = g.bucket_offset[b]; j < end; ++j) {
-          const float xj = v.x[j];
-          const float yj = v.y[j];
-          const float zj = v.z[j];
-          if (grid_coord(xj, g.inv_cell) != nx || grid_coord(yj, g.inv_cell) != ny ||
-              grid_coord(zj, g.inv_cell) != nz)
-            continue;
-          const float dx = xi - xj;
-          const float dy = yi - yj;
-          const float dz = zi - zj;
+          const float dx = xi - v.x[j];
+          const float dy = yi - v.y[j];
+          const float dz = zi - v.z[j];
           const float r2 = dx * dx + dy * dy + dz * dz;
           if (r2 < h2) f(j, dx, dy, dz, r2);
         }
-      }
+  }
 }
 
 /// The terrain the particles rest on: cell-centre elevations above the solver datum, nodata cells
@@ -209,6 +222,10 @@ RAINFLOOD_HD inline void density_and_pressure(const ParticleView& v, const Neigh
   v.rho[i] = rho;
   const float p = prm.stiffness * (rho - prm.rho0);
   v.p[i] = p > 0.0f ? p : 0.0f;
+  // What the acceleration pass needs of i as a neighbour, once instead of once per pair.
+  const float inv_rho = 1.0f / rho;
+  v.inv_rho[i] = inv_rho;
+  v.p_rho2[i] = v.p[i] * inv_rho * inv_rho;
   // Kernel gradient correction (Bonet & Lok 1999, doi:10.1016/S0045-7825(99)00051-1): L = M^-1 makes the
   // pressure gradient exact for linear fields in a disordered particle set. Where the support is cut
   // (free surface, shore) M is near singular: there the lattice normalisation alone is used.
@@ -252,9 +269,9 @@ RAINFLOOD_HD inline void acceleration(const ParticleView& v, const NeighbourGrid
   float nx = 0, ny = 0, nz = 0;     // colour-field gradient n
   float lap = 0;                    // colour-field laplacian
   for_each_neighbour(g, v, v.x[i], v.y[i], v.z[i], k.h2, [&](std::uint32_t j, float dx, float dy, float dz, float r2) {
-    const float inv_rho_j = 1.0f / v.rho[j];
+    const float inv_rho_j = v.inv_rho[j];
     const float r = sqrtf(r2);
-    const float fp = -(pi_over_rho2 + v.p[j] * inv_rho_j * inv_rho_j) * spiky_grad_factor(k, r);
+    const float fp = -(pi_over_rho2 + v.p_rho2[j]) * spiky_grad_factor(k, r);
     fpx += fp * dx;
     fpy += fp * dy;
     fpz += fp * dz;
@@ -299,7 +316,7 @@ RAINFLOOD_HD inline void acceleration(const ParticleView& v, const NeighbourGrid
     fy += rho_i * push * a * wy;
     fz += rho_i * push * a * wz;
   });
-  const float inv_rho = 1.0f / v.rho[i];
+  const float inv_rho = v.inv_rho[i];
   v.ax[i] = fx * inv_rho;
   v.ay[i] = fy * inv_rho;
   v.az[i] = fz * inv_rho - prm.gravity;

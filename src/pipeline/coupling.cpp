@@ -26,10 +26,15 @@ Coupling::Coupling(const terrain::Terrain& terrain, std::unique_ptr<rain::RainMo
     : m_terrain(terrain),
       m_rain(std::move(rain)),
       m_sph(std::move(sph)),
+      m_particles(*m_sph),
+      m_hand_off(make_host_hand_off(terrain, m_rain.get(), *m_sph, nullptr)),
       m_inflows(std::move(inflows)),
       m_seed(seed),
-      m_bed(sph::bed_elevations(terrain, m_sph->datum())),
-      m_surface(terrain::dry_surface(terrain)) {}
+      m_bed(m_inflows.sources().empty() ? core::Grid<float>() : sph::bed_elevations(terrain, m_sph->datum())) {}
+
+void Coupling::set_carpet(carpet::Carpet* carpet) {
+  m_hand_off = make_host_hand_off(m_terrain, m_rain.get(), *m_sph, carpet);
+}
 
 CoupledStep Coupling::step(double dt) {
   if (m_rain) m_rain->step(dt);
@@ -52,20 +57,21 @@ CoupledStep Coupling::step(double dt) {
 
 void Coupling::catch_up() {
   const sph::SphRun& run = m_sph->run();
-  const core::Grid<float> top = m_sph->column_top();
-  sph::ParticleBatch batch;
   ++m_births_step;
-  if (m_rain) {
-    const core::Grid<std::uint32_t> births = m_rain->drain_particles(run.particle_volume);
-    batch = sph::place_births(births, m_bed, top, m_sph->datum(), m_terrain.dx, m_terrain.dy, run.spacing_m, m_seed,
-                              m_births_step);
+  m_last.births = m_hand_off->rain_births(m_seed, m_births_step);
+  if (!m_inflows.sources().empty()) {
+    const core::Grid<float> top = m_sph->column_top();
+    const sph::BirthContext where{&m_bed, &top, m_sph->datum(), m_terrain.dx, m_terrain.dy, run.spacing_m, m_seed,
+                                  m_births_step};
+    sph::ParticleBatch batch;
+    m_inflows.advance(m_time, where, batch);
+    if (batch.size()) m_sph->add_particles(batch);
+    m_last.births += static_cast<std::int64_t>(batch.size());
+  } else {
+    sph::ParticleBatch none;
+    m_inflows.advance(m_time, {}, none);  // keeps its clock: no sources, no births
   }
-  const sph::BirthContext where{&m_bed, &top, m_sph->datum(), m_terrain.dx, m_terrain.dy, run.spacing_m, m_seed,
-                                m_births_step};
-  m_inflows.advance(m_time, where, batch);
-  m_last.births = static_cast<std::int64_t>(batch.size());
   m_born += m_last.births;
-  if (batch.size()) m_sph->add_particles(batch);
 
   const double lag = m_time - m_sph->time();
   const double stable = m_sph->stable_dt();
@@ -74,30 +80,16 @@ void Coupling::catch_up() {
   for (int k = 0; k < n; ++k) m_last.retries += m_sph->step(sub).retries;
   m_last.sph_substeps = n;
   m_last.sph_dt = sub;
-
-  if (m_carpet) {
-    m_particles = m_sph->read_particles().particles;
-    m_carpet->update(m_particles, m_sph->datum(), lag);
-    m_surface = m_carpet->surface_on_dem();
-    if (m_rain) m_rain->set_height_field(m_surface);
-  } else if (m_rain) {
-    const core::Grid<float> water = m_sph->column_top();
-    for (std::size_t c = 0; c < m_surface.size(); ++c) {
-      if (!m_terrain.valid.data[c]) continue;
-      const float ground = m_terrain.elevation.data[c];
-      m_surface.data[c] = std::isnan(water.data[c]) ? ground : std::max(ground, water.data[c]);
-    }
-    m_rain->set_height_field(m_surface);
-  }
+  m_particles.invalidate();
+  m_hand_off->surface_to_rain(lag, m_particles);
 }
 
 void Coupling::restore_state(const State& s) {
   m_time = s.time;
   m_births_step = s.births_step;
   m_born = s.born;
-  m_surface = s.surface;
-  if (m_rain) m_rain->set_height_field(m_surface);
-  if (m_carpet) m_particles = m_sph->read_particles().particles;
+  m_particles.invalidate();
+  m_hand_off->restore_surface(s.surface);
 }
 
 WaterBalance Coupling::sph_side_balance() const {

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "carpet/carpet.hpp"
+#include "pipeline/hand_off.hpp"
 #include "physics/volume_units.hpp"
 #include "rain/rain_model.hpp"
 #include "sph/inflow.hpp"
@@ -52,18 +53,18 @@ public:
   [[nodiscard]] rain::RainModel* rain() { return m_rain.get(); }
   [[nodiscard]] const sph::InflowSet& inflows() const { return m_inflows; }
   /// Uses the carpet (updated after every SPH catch-up) as the rain's collision surface instead of the
-  /// highest particle per DEM cell. The carpet must outlive the coupling.
-  void set_carpet(carpet::Carpet* carpet) {
-    m_carpet = carpet;
-    m_particles = m_sph->read_particles().particles;
-  }
-  /// With a carpet: the particles as the carpet last saw them, which is the solver's state (it moves
-  /// only in a catch-up), so products need not copy them again (a device download on the GPU).
-  [[nodiscard]] const sph::ParticleBatch& particles() const { return m_particles; }
+  /// highest particle per DEM cell, through host copies. The carpet must outlive the coupling.
+  void set_carpet(carpet::Carpet* carpet);
+  /// Replaces the hand-off (e.g. the device-resident one of a GPU run, from backends::make_hand_off).
+  void set_hand_off(std::unique_ptr<HandOff> hand_off) { m_hand_off = std::move(hand_off); }
+  [[nodiscard]] const HandOff& hand_off() const { return *m_hand_off; }
+  /// The solver's particles, copied to the host at most once per SPH catch-up (a device download on
+  /// the GPU, only when a product asks).
+  [[nodiscard]] const sph::ParticleBatch& particles() { return m_particles.get(); }
   /// Particles born so far (rain and inflow).
   [[nodiscard]] std::int64_t births() const { return m_born; }
   /// The collision height field last given to the rain: max(terrain, water top), NaN at nodata.
-  [[nodiscard]] const core::Grid<float>& surface() const { return m_surface; }
+  [[nodiscard]] core::Grid<float> surface() { return m_hand_off->surface(); }
 
   /// Checkpoint state of the loop itself (the rain, the solver and the inflows save their own).
   struct State {
@@ -72,7 +73,7 @@ public:
     std::int64_t born = 0;
     core::Grid<float> surface;
   };
-  [[nodiscard]] State save_state() const { return {m_time, m_births_step, m_born, m_surface}; }
+  [[nodiscard]] State save_state() { return {m_time, m_births_step, m_born, m_hand_off->surface()}; }
   void restore_state(const State& s);
   [[nodiscard]] sph::InflowSet& inflows_mutable() { return m_inflows; }
 
@@ -84,12 +85,11 @@ private:
   const terrain::Terrain& m_terrain;
   std::unique_ptr<rain::RainModel> m_rain;
   std::unique_ptr<sph::Solver> m_sph;
-  carpet::Carpet* m_carpet = nullptr;
-  sph::ParticleBatch m_particles;
+  ParticleCache m_particles;
+  std::unique_ptr<HandOff> m_hand_off;
   sph::InflowSet m_inflows;
   std::uint64_t m_seed;
-  core::Grid<float> m_bed;      ///< above the solver datum
-  core::Grid<float> m_surface;  ///< absolute [m]
+  core::Grid<float> m_bed;  ///< above the solver datum (inflow placement)
   double m_time = 0;
   std::uint32_t m_births_step = 0;
   std::int64_t m_born = 0;

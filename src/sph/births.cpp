@@ -3,8 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "physics/philox.hpp"
-#include "physics/sph_particle.hpp"
+#include "physics/birth_place.hpp"
 
 namespace rainflood::sph {
 namespace {
@@ -13,15 +12,10 @@ physics::BedView plain_bed(const core::Grid<float>& bed, double dx, double dy) {
   return {bed.data.data(), nullptr, nullptr, bed.nx, bed.ny, static_cast<float>(dx), static_cast<float>(dy)};
 }
 
-/// Height [m above datum] at which a new particle centre goes at (x, y) in cell (cx, cy).
-float start_height(const physics::BedView& b, const core::Grid<float>& column_top, double datum, float x, float y,
-                   int cx, int cy, float spacing) {
-  float gx = 0;
-  float gy = 0;
-  const float on_bed = physics::bed_height(b, x, y, gx, gy) + 0.5f * spacing;
+/// The column top above the datum, as the shared birth functions take it (NaN = dry).
+float top_above_datum(const core::Grid<float>& column_top, double datum, int cx, int cy) {
   const float top = column_top.at(cx, cy);
-  if (std::isnan(top)) return on_bed;
-  return std::max(on_bed, static_cast<float>(top - datum) + 0.5f * spacing);
+  return std::isnan(top) ? top : static_cast<float>(top - datum);
 }
 
 }  // namespace
@@ -31,31 +25,16 @@ ParticleBatch place_births(const core::Grid<std::uint32_t>& births, const core::
                            std::uint64_t seed, std::uint32_t step) {
   ParticleBatch out;
   const physics::BedView b = plain_bed(bed, dx, dy);
-  const int mx = std::max(1, static_cast<int>(std::floor(dx / spacing)));
-  const int my = std::max(1, static_cast<int>(std::floor(dy / spacing)));
-  const int per_layer = mx * my;
-  const auto s = static_cast<float>(spacing);
+  const physics::BirthPattern pattern = physics::birth_pattern(dx, dy, spacing, seed, step);
   for (int cy = 0; cy < births.ny; ++cy)
     for (int cx = 0; cx < births.nx; ++cx) {
       const std::uint32_t count = births.at(cx, cy);
       if (count == 0) continue;
       const auto cell = static_cast<std::uint32_t>(births.index(cx, cy));
-      const physics::Philox4 r0 = physics::philox4x32({{cell, step, 0xB1B1u, 0}}, static_cast<std::uint32_t>(seed),
-                                                      static_cast<std::uint32_t>(seed >> 32));
-      const std::uint32_t first_slot = r0.v[0] % static_cast<std::uint32_t>(per_layer);
+      const float top = top_above_datum(column_top, datum, cx, cy);
       for (std::uint32_t k = 0; k < count; ++k) {
-        const physics::Philox4 r = physics::philox4x32({{cell, step, k, 1}}, static_cast<std::uint32_t>(seed),
-                                                       static_cast<std::uint32_t>(seed >> 32));
-        // Slots in order from a random start: distinct within a layer.
-        const std::uint32_t slot = (first_slot + k) % static_cast<std::uint32_t>(per_layer);
-        const auto layer = static_cast<float>(k / static_cast<std::uint32_t>(per_layer));
-        const float sx = (static_cast<float>(slot % static_cast<std::uint32_t>(mx)) + 0.5f) / static_cast<float>(mx);
-        const float sy = (static_cast<float>(slot / static_cast<std::uint32_t>(mx)) + 0.5f) / static_cast<float>(my);
-        const float jx = (physics::uniform01(r.v[0]) - 0.5f) * 0.5f * s;
-        const float jy = (physics::uniform01(r.v[1]) - 0.5f) * 0.5f * s;
-        const float x = static_cast<float>((static_cast<double>(cx) + sx) * dx) + jx;
-        const float y = static_cast<float>((static_cast<double>(cy) + sy) * dy) + jy;
-        const float z = start_height(b, column_top, datum, x, y, cx, cy, s) + layer * s;
+        float x = 0, y = 0, z = 0;
+        physics::birth_position(pattern, b, top, cx, cy, cell, k, x, y, z);
         out.push(x, y, z);
       }
     }
@@ -84,7 +63,7 @@ void place_point_births(ParticleBatch& out, std::int64_t count, double x, double
                      (physics::uniform01(r.v[1]) - 0.5f) * 0.5f * s;
     const float inside_x = std::clamp(px, 0.0f, static_cast<float>(dx * bed.nx) * 0.9999999f);
     const float inside_y = std::clamp(py, 0.0f, static_cast<float>(dy * bed.ny) * 0.9999999f);
-    const float z = start_height(b, column_top, datum, inside_x, inside_y, cx, cy, s) + layer * s;
+    const float z = physics::birth_start_height(b, top_above_datum(column_top, datum, cx, cy), inside_x, inside_y, s) + layer * s;
     out.push(inside_x, inside_y, z);
   }
 }

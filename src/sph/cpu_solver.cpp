@@ -187,14 +187,15 @@ private:
 
   void resize_derived() {
     const std::size_t n = m_x.size();
-    for (auto* v : {&m_rho, &m_p, &m_ax, &m_ay, &m_az}) v->resize(n, 0.0f);
+    for (auto* v : {&m_rho, &m_p, &m_inv_rho, &m_p_rho2, &m_ax, &m_ay, &m_az}) v->resize(n, 0.0f);
     m_l.resize(6 * n, 0.0f);
     m_fate.resize(n, 0);
   }
 
   physics::ParticleView view() {
     return {m_x.data(), m_y.data(), m_z.data(), m_vx.data(), m_vy.data(), m_vz.data(), m_rho.data(), m_p.data(),
-            m_ax.data(), m_ay.data(), m_az.data(), m_l.data(), static_cast<std::int64_t>(m_x.size())};
+            m_ax.data(), m_ay.data(), m_az.data(), m_l.data(), m_inv_rho.data(), m_p_rho2.data(),
+            static_cast<std::int64_t>(m_x.size())};
   }
 
   physics::BedView bed_view() const {
@@ -321,7 +322,7 @@ private:
   core::Grid<std::uint8_t> m_valid;
   core::Grid<float> m_bed;
   float m_dx = 1, m_dy = 1;
-  std::vector<float> m_x, m_y, m_z, m_vx, m_vy, m_vz, m_rho, m_p, m_ax, m_ay, m_az, m_scratch;
+  std::vector<float> m_x, m_y, m_z, m_vx, m_vy, m_vz, m_rho, m_p, m_inv_rho, m_p_rho2, m_ax, m_ay, m_az, m_scratch;
   std::vector<float> m_l;  ///< gradient correction, 6 per particle
   std::vector<std::uint8_t> m_fate;
   std::vector<std::uint32_t> m_top_bits;

@@ -8,10 +8,10 @@ namespace rainflood::terrain {
 struct RunMemoryModel {
   double reference_water_depth_m = 0.10;  ///< mean water depth over the domain the SPH must hold [m]
   int carpet_cells_per_dem_cell = 4;      ///< per side (DESIGN.md §4, paper: 2048^2 over 512^2)
-  double bytes_per_particle = 96;         ///< SPH state, sort buffers and neighbour grid share (CPU backend)
-  /// On the GPU: 6 state + 5 derived + 6 correction floats, 4 sort keys, 2 flags, the 6-float retry copy,
-  /// a gather buffer and the neighbour table (2 entries per particle): 132 B.
-  double device_bytes_per_particle = 132;
+  double bytes_per_particle = 104;        ///< SPH state, sort buffers and neighbour grid share (CPU backend)
+  /// On the GPU: 6 state + 7 derived + 6 correction floats, 4 sort keys, 2 flags, the 6-float retry copy,
+  /// a gather buffer and the neighbour table (2 entries per particle): 140 B.
+  double device_bytes_per_particle = 140;
   double bytes_per_drop = 32;             ///< rain drop state (position, velocity, volume)
   double bytes_per_dem_cell = 64;         ///< terrain, mask, precipitation matrix, product accumulators
   double bytes_per_carpet_cell = 16;      ///< height, velocity, min terrain; quadtree adds a third

@@ -15,7 +15,7 @@ using test_support::shaped_terrain;
 TEST(Carpet, QuadtreeExtractionEqualsABruteForceMaxPerCell) {
   const terrain::Terrain t = shaped_terrain(24, 17, 1.0, [](double x, double y) { return 50.0 + 0.3 * std::sin(x) + 0.1 * y; });
   const double datum = sph::terrain_datum(t);
-  carpet::Carpet c(t, {}, 0.1);
+  carpet::CpuCarpet c(t, {}, 0.1);
   // Particles in two puddles (most of the domain stays dry, so the traversal must prune).
   std::mt19937 gen(5);
   std::uniform_real_distribution<float> u(0.0f, 1.0f);
@@ -59,7 +59,7 @@ TEST(Carpet, QuadtreeExtractionEqualsABruteForceMaxPerCell) {
 
 TEST(Carpet, LiesOnDrySlopingTerrainAndFallsUnderGravityWhereWaterHasGone) {
   const terrain::Terrain t = shaped_terrain(8, 8, 2.0, [](double x, double y) { return 10.0 + 0.5 * x - 0.2 * y; });
-  carpet::Carpet c(t, {}, 0.2);
+  carpet::CpuCarpet c(t, {}, 0.2);
   c.update({}, sph::terrain_datum(t), 0.1);
   EXPECT_TRUE(c.wet_cells().empty());
   for (int iy = 0; iy < c.ny(); ++iy)
@@ -91,7 +91,7 @@ TEST(Carpet, IsFlatWithinHalfASpacingOnASettledLake) {
   const terrain::Terrain t = shaped_terrain(10, 10, 0.2, [](double, double) { return 3.0; });
   auto solver = sph::make_cpu_solver(t, test_support::test_config(s, 0.4));
   solver->add_particles(test_support::fill_lattice(t, solver->datum(), s, 0.4, 0, 2, 0, 2));
-  carpet::Carpet c(t, {}, s);
+  carpet::CpuCarpet c(t, {}, s);
   while (solver->time() < 1.0) {
     solver->step(std::min(solver->stable_dt(), 0.01));
     solver->scale_velocities(0.98f);

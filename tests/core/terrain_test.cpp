@@ -28,7 +28,7 @@ TEST(RunMemory, ScalesWithAreaAndSpacing) {
 }
 
 TEST(RunMemory, DefaultSpacingCoarsensToFitTheBudget) {
-  // 2000 x 2000 cells of 1 m: at s = 0.5 m the particles need 3.2e6 x 96 B = 0.31 GB of the total.
+  // 2000 x 2000 cells of 1 m: at s = 0.5 m the particles need 3.2e6 x 104 B = 0.33 GB of the total.
   const auto full = terrain::estimate_run_memory(2000, 2000, 1.0, 1.0);
   EXPECT_DOUBLE_EQ(terrain::particle_spacing_within_budget(2000, 2000, 1.0, 1.0, 2.0 * full.bytes), 0.5);
   const double budget = full.bytes - 0.15e9;  // room for half of those particles

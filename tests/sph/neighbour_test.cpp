@@ -49,7 +49,7 @@ void check_against_brute_force(const Cloud& in, float h) {
   }
   ASSERT_EQ(std::set<std::uint32_t>(order.begin(), order.end()).size(), order.size()) << "order is a permutation";
   physics::ParticleView v{s.x.data(), s.y.data(), s.z.data(), nullptr, nullptr, nullptr, nullptr, nullptr,
-                          nullptr, nullptr, nullptr, nullptr, n};
+                          nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, n};
   const physics::NeighbourGridView g = grid.view();
   std::int64_t pairs = 0;
   for (std::int64_t i = 0; i < n; ++i) {

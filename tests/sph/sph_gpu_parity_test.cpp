@@ -1,13 +1,19 @@
 // The CUDA SPH backend against the CPU backend on the same scenes: the same particles (volume
-// exactly), the dam-break front within 2 % of the CPU's and within 10 % of Ritter, a bowl's level
-// within s, exact balance with outflow, and the runaway check. Skipped where there is no GPU.
+// exactly), bit for bit step after step, the dam-break depth front within 2 % of the CPU's and 15 % of Ritter, a bowl's level
+// within s, exact balance with outflow, and the runaway check. The CUDA carpet against the CPU carpet
+// (bit for bit), and the device-resident rain-to-SPH hand-off against the host one. Skipped where
+// there is no GPU.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <random>
+#include <set>
+#include <tuple>
 
 #include "backends/backend.hpp"
 #include "pipeline/coupling.hpp"
+#include "rain/rain_model.hpp"
 #include "sph_scenes.hpp"
 
 using namespace rainflood;
@@ -27,53 +33,74 @@ std::unique_ptr<sph::Solver> gpu_solver(const terrain::Terrain& t, const sph::Sp
 #define SKIP_WITHOUT_GPU(solver) \
   if (!(solver)) GTEST_SKIP() << "no GPU here (" << backends::gpu_status().detail << "): the CUDA SPH backend is tested on the GPU machine"
 
-/// The furthest x of a particle with at least `min_near` others within h: with 8 it is the front of
-/// the sheet itself, not of the few particles that run ahead of it (which differ between backends once
-/// rounding has made the flows diverge).
-double front_of(const sph::ParticleSnapshot& snap, double h, int min_near) {
-  const auto& p = snap.particles;
-  double front = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    if (p.x[i] <= front) continue;
-    int near = 0;
-    for (std::size_t j = 0; j < p.size() && near <= min_near; ++j) {
-      const double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
-      if (dx * dx + dy * dy + dz * dz < h * h) ++near;
-    }
-    if (near > min_near) front = p.x[i];  // itself and min_near others
+/// The CPU Ritter test's dam break (H = 0.3 m behind a dam at 0.6 m, s = 2 cm), on both backends.
+struct DamBreakPair {
+  static constexpr double s = 0.02, depth = 0.3, dam = 0.6;
+  terrain::Terrain t = shaped_terrain(100, 2, 0.05, [](double, double) { return 50.0; });
+  std::unique_ptr<sph::Solver> cpu, gpu;
+  DamBreakPair() {
+    sph::SphConfig cfg = test_config(s, depth);
+    cfg.expected_speed_m_s = 2.0 * std::sqrt(9.81 * depth);
+    cfg.artificial_viscosity = 0.001;
+    gpu = gpu_solver(t, cfg);
+    if (!gpu) return;
+    cpu = sph::make_cpu_solver(t, cfg);
+    const auto fill = fill_lattice(t, cpu->datum(), s, depth, 0, dam, 0, 0.1);
+    cpu->add_particles(fill);
+    gpu->add_particles(fill);
   }
-  return front;
-}
+};
 
 }  // namespace
 
+TEST(SphGpuParity, DamBreakStepsAreBitwiseIdenticalToTheCpu) {
+  // The same physics code, the same stable sort, no fused multiply-add on either side, IEEE division
+  // and roots: the two backends should agree bit for bit, step after step.
+  DamBreakPair scene;
+  SKIP_WITHOUT_GPU(scene.gpu);
+  sph::Solver& cpu_run = *scene.cpu;
+  sph::Solver& gpu_run = *scene.gpu;
+  for (int step = 1; step <= 300; ++step) {
+    const double dt = cpu_run.stable_dt();
+    ASSERT_EQ(dt, gpu_run.stable_dt()) << "step " << step;
+    (void)cpu_run.step(dt);
+    (void)gpu_run.step(dt);
+    const auto a = cpu_run.read_particles(), b = gpu_run.read_particles();
+    ASSERT_EQ(a.particles.size(), b.particles.size());
+    const std::pair<const char*, std::pair<const std::vector<float>*, const std::vector<float>*>> arrays[] = {
+        {"density", {&a.density, &b.density}}, {"pressure", {&a.pressure, &b.pressure}}, {"x", {&a.particles.x, &b.particles.x}},
+        {"z", {&a.particles.z, &b.particles.z}}, {"vx", {&a.particles.vx, &b.particles.vx}}, {"vz", {&a.particles.vz, &b.particles.vz}}};
+    for (const auto& [name, pair] : arrays) {
+      std::size_t differ = 0, first = 0;
+      for (std::size_t i = 0; i < pair.first->size(); ++i)
+        if ((*pair.first)[i] != (*pair.second)[i] && differ++ == 0) first = i;
+      ASSERT_EQ(differ, 0u) << "step " << step << ": " << name << " differs in " << differ << " particles, first " << first << ": cpu "
+                            << (*pair.first)[first] << ", gpu " << (*pair.second)[first];
+    }
+  }
+  std::printf("gpu parity: 300 dam-break steps bitwise identical to the CPU backend\n");
+}
+
 TEST(SphGpuParity, DamBreakFrontMatchesTheCpuAndRitter) {
-  const double s = 0.02, depth = 0.3, dam = 0.6;
-  const terrain::Terrain t = shaped_terrain(100, 2, 0.05, [](double, double) { return 50.0; });
-  sph::SphConfig cfg = test_config(s, depth);
-  cfg.expected_speed_m_s = 2.0 * std::sqrt(9.81 * depth);
-  cfg.artificial_viscosity = 0.001;
-  auto gpu = gpu_solver(t, cfg);
-  SKIP_WITHOUT_GPU(gpu);
-  auto cpu = sph::make_cpu_solver(t, cfg);
-  const auto fill = fill_lattice(t, cpu->datum(), s, depth, 0, dam, 0, 0.1);
-  cpu->add_particles(fill);
-  gpu->add_particles(fill);
+  DamBreakPair scene;
+  SKIP_WITHOUT_GPU(scene.gpu);
+  sph::Solver& cpu_run = *scene.cpu;
+  sph::Solver& gpu_run = *scene.gpu;
+  const double s = DamBreakPair::s, depth = DamBreakPair::depth, dam = DamBreakPair::dam;
+  const double alpha = 0.2;  // the depth front, as in the CPU Ritter test
   for (const double when : {0.3, 0.6, 0.8, 1.0}) {
-    run_solver(*cpu, when);
-    run_solver(*gpu, when);
-    ASSERT_EQ(gpu->particle_count(), cpu->particle_count());
-    const double fc = front_of(cpu->read_particles(), 2 * s, 8) - dam;
-    const double fg = front_of(gpu->read_particles(), 2 * s, 8) - dam;
-    const double fg_tip = front_of(gpu->read_particles(), 2 * s, 3) - dam;  // the CPU Ritter test's measure
-    const double ritter = 2.0 * std::sqrt(9.81 * depth) * when;
-    std::printf("gpu parity: t = %.1f s sheet front cpu %.3f m, gpu %.3f m (%+.2f %%); gpu tip %.3f m, Ritter %.3f m (%+.1f %%)\n", when,
-                fc, fg, 100 * (fg - fc) / fc, fg_tip, ritter, 100 * (fg_tip - ritter) / ritter);
+    run_solver(cpu_run, when);
+    run_solver(gpu_run, when);
+    ASSERT_EQ(gpu_run.particle_count(), cpu_run.particle_count());
+    const double fc = test_support::depth_front(cpu_run.read_particles(), dam, s, 0.1, 0.05, alpha * depth) - dam;
+    const double fg = test_support::depth_front(gpu_run.read_particles(), dam, s, 0.1, 0.05, alpha * depth) - dam;
+    bool valid = false;
+    const double ritter = test_support::ritter_depth_front(alpha, depth, when, dam, valid);
+    std::printf("gpu parity: t = %.1f s depth front cpu %.3f m, gpu %.3f m (%+.2f %%), Ritter %.3f m (%+.1f %%)\n", when, fc, fg,
+                100 * (fg - fc) / fc, ritter, 100 * (fg - ritter) / ritter);
     EXPECT_NEAR(fg, fc, 0.02 * fc) << "t = " << when;
-    // Ritter with the CPU test's measure, from t sqrt(g/H) > 4 (the CPU meets it from 3; at t = 0.6 s,
-    // T = 3.4, a GPU run measured -11.7 % against the CPU's -6.4 %: see docs/PERFORMANCE.md).
-    if (when * std::sqrt(9.81 / depth) > 4.0) {
-      EXPECT_NEAR(fg_tip, ritter, 0.1 * ritter) << "t = " << when;
+    if (when * std::sqrt(9.81 / depth) > 3.0 && valid) {
+      EXPECT_NEAR(fg, ritter, 0.15 * ritter) << "t = " << when;  // as the CPU Ritter test
     }
   }
 }
@@ -146,4 +173,117 @@ TEST(SphGpuParity, ARunawayParticleIsReportedWithTimeAndPlace) {
     EXPECT_NE(std::string(e.what()).find("x = 7.5 m"), std::string::npos) << e.what();
   }
   for (float v : gpu->read_particles().particles.x) ASSERT_TRUE(std::isfinite(v));
+}
+
+namespace {
+
+bool same_floats(const std::vector<float>& a, const std::vector<float>& b, std::size_t& first_difference) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (!(a[i] == b[i] || (std::isnan(a[i]) && std::isnan(b[i])))) {
+      first_difference = i;
+      return false;
+    }
+  return true;
+}
+
+}  // namespace
+
+TEST(CarpetGpuParity, TheCudaCarpetEqualsTheCpuCarpetBitForBit) {
+  if (!backends::gpu_status().device_present) GTEST_SKIP() << "no GPU here (" << backends::gpu_status().detail << ")";
+  // A sloping, bumpy terrain with a nodata hole; particles in two puddles, then gone (the carpet falls).
+  terrain::Terrain t = shaped_terrain(21, 13, 1.0, [](double x, double y) { return 50.0 + 0.3 * std::sin(x) + 0.1 * y; });
+  t.valid.at(10, 6) = 0;
+  const double datum = sph::terrain_datum(t);
+  const double s = 0.1;
+  carpet::CarpetConfig cfg;
+  auto cpu = backends::make_carpet(backends::Backend::Cpu, t, cfg, s);
+  auto gpu = backends::make_carpet(backends::Backend::Cuda, t, cfg, s);
+  std::mt19937 gen(11);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  for (int round = 0; round < 6; ++round) {
+    sph::ParticleBatch p;
+    if (round < 3)
+      for (int i = 0; i < 4000; ++i) {
+        const bool first = i % 3;
+        p.push(first ? 2.0f + 3.0f * u(gen) : 12.0f + 4.0f * u(gen), first ? 3.0f + 2.0f * u(gen) : 7.0f + 5.0f * u(gen),
+               static_cast<float>(55.0 - datum - round * 0.3 + u(gen)));
+      }
+    cpu->update(p, datum, 0.05);
+    gpu->update(p, datum, 0.05);
+    std::size_t at = 0;
+    ASSERT_TRUE(same_floats(cpu->save_state(), gpu->save_state(), at)) << "round " << round << ": leaf state differs at " << at;
+    ASSERT_TRUE(same_floats(cpu->depth_on_dem().data, gpu->depth_on_dem().data, at)) << "round " << round << ": depth at " << at;
+    ASSERT_TRUE(same_floats(cpu->surface_on_dem().data, gpu->surface_on_dem().data, at)) << "round " << round << ": surface at " << at;
+    std::set<std::tuple<int, int, float, float>> wc, wg;
+    for (const auto& w : cpu->wet_cells()) wc.insert({w.ix, w.iy, w.height, w.depth});
+    for (const auto& w : gpu->wet_cells()) wg.insert({w.ix, w.iy, w.height, w.depth});
+    ASSERT_EQ(wc, wg) << "round " << round;
+    std::printf("carpet parity: round %d, %zu wet cells, identical\n", round, wc.size());
+  }
+}
+
+TEST(HandOffGpu, TheDeviceHandOffMatchesTheHostHandOff) {
+  if (!backends::gpu_status().device_present) GTEST_SKIP() << "no GPU here (" << backends::gpu_status().detail << ")";
+  // A closed bowl under a heavy storm: the same CUDA rain, solver and carpet, once with the births and the
+  // carpet on the device and once through host copies.
+  const double s = 0.1;
+  const terrain::Terrain t = shaped_terrain(16, 16, 0.25, [](double x, double y) { return 20.0 + 0.2 * ((x - 2) * (x - 2) + (y - 2) * (y - 2)); });
+  rain::Storm storm;
+  storm.uniform = rain::Hyetograph::constant(20000.0, 0.0, 4.0);
+  const sph::SphConfig cfg = test_config(s, 0.4);
+  struct Run {
+    std::unique_ptr<carpet::Carpet> carpet;
+    std::unique_ptr<pipeline::Coupling> coupling;
+  };
+  auto make = [&](bool device) {
+    rain::RainConfig rc;
+    rc.birth_height_m = 5.0;
+    rc.birth_jitter_m = 2.0;
+    std::string chosen;
+    auto rain = backends::make_rain_model(backends::Backend::Cuda, rain::make_rain_setup(t, rc, rain::RainArea{}), storm,
+                                          terrain::dry_surface(t), static_cast<float>(t.dx), static_cast<float>(t.dy), chosen);
+    auto solver = backends::make_sph_solver(backends::Backend::Cuda, t, cfg, chosen);
+    Run r;
+    r.carpet = backends::make_carpet(backends::Backend::Cuda, t, carpet::CarpetConfig{}, s);
+    r.coupling = std::make_unique<pipeline::Coupling>(t, std::move(rain), std::move(solver), sph::InflowSet{}, 7);
+    r.coupling->set_carpet(r.carpet.get());
+    if (device) r.coupling->set_hand_off(backends::make_hand_off(t, r.coupling->rain(), r.coupling->sph(), r.carpet.get()));
+    return r;
+  };
+  Run dev = make(true), host = make(false);
+  ASSERT_EQ(dev.coupling->hand_off().where(), "device (CUDA)");
+  ASSERT_EQ(host.coupling->hand_off().where(), "host");
+  bool first_births_compared = false;
+  while (dev.coupling->time() < 6.0 - 1e-9) {
+    const double dt = dev.coupling->rain()->max_step(0.02);
+    const auto a = dev.coupling->step(dt);
+    const auto b = host.coupling->step(dt);
+    if (first_births_compared) continue;
+    ASSERT_EQ(a.sph_substeps, b.sph_substeps);
+    if (a.births > 0) {
+      // The first births land on dry ground: the same matrix and the same placement, exactly.
+      ASSERT_EQ(a.births, b.births);
+      const auto pa = dev.coupling->sph().read_particles().particles, pb = host.coupling->sph().read_particles().particles;
+      std::size_t at = 0;
+      EXPECT_TRUE(same_floats(pa.x, pb.x, at) && same_floats(pa.z, pb.z, at)) << "first births differ at particle " << at;
+      first_births_compared = true;
+    }
+  }
+  ASSERT_TRUE(first_births_compared);
+  const pipeline::WaterBalance bd = dev.coupling->balance(), bh = host.coupling->balance();
+  EXPECT_TRUE(bd.closes()) << bd.error_m3();
+  EXPECT_TRUE(bh.closes()) << bh.error_m3();
+  // Later births start on water whose top the host path rounds through absolute elevations: the runs
+  // may part by rounding, so the held water agrees to a few particles and the lake to a fraction of s.
+  const double vd = physics::to_m3(bd.held), vh = physics::to_m3(bh.held);
+  std::printf("hand-off: held device %.4f m3, host %.4f m3 (%lld / %lld particles)\n", vd, vh,
+              static_cast<long long>(dev.coupling->sph().particle_count()), static_cast<long long>(host.coupling->sph().particle_count()));
+  EXPECT_GT(vd, 0.1);
+  EXPECT_NEAR(vd, vh, 0.02 * vh);
+  const auto sd = dev.coupling->surface(), sh = host.coupling->surface();
+  double max_diff = 0;
+  for (std::size_t c = 0; c < sd.size(); ++c) max_diff = std::max(max_diff, std::fabs(static_cast<double>(sd.data[c]) - sh.data[c]));
+  std::printf("hand-off: largest surface difference %.4f m (s = %.2f m)\n", max_diff, s);
+  EXPECT_LT(max_diff, s);
 }

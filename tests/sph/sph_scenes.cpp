@@ -68,4 +68,29 @@ std::vector<double> column_tops(const sph::ParticleSnapshot& s, double spacing, 
   return top;
 }
 
+double depth_front(const sph::ParticleSnapshot& snap, double x_from, double spacing, double width, double bin, double depth) {
+  double x_max = x_from;
+  for (float x : snap.particles.x) x_max = std::max(x_max, static_cast<double>(x));
+  const auto bins = static_cast<std::size_t>((x_max - x_from) / bin) + 2;
+  std::vector<double> volume(bins, 0.0);
+  for (float x : snap.particles.x)
+    if (x >= x_from) volume[static_cast<std::size_t>((x - x_from) / bin)] += spacing * spacing * spacing;
+  // From the far end back: the last bin still at least `depth` deep, and the crossing after it.
+  for (std::size_t b = bins; b-- > 0;) {
+    const double d = volume[b] / (bin * width);
+    if (d < depth) continue;
+    const double next = b + 1 < bins ? volume[b + 1] / (bin * width) : 0.0;
+    return x_from + (static_cast<double>(b) + 0.5 + (d - depth) / (d - next)) * bin;
+  }
+  return x_from;
+}
+
+double ritter_depth_front(double alpha, double H, double t, double L, bool& valid) {
+  const double c0 = std::sqrt(9.81 * H);
+  const double x = (2.0 - 3.0 * std::sqrt(alpha)) * c0 * t;
+  const double reflected = c0 * t > L ? 2.0 * c0 * t - 3.0 * L * std::cbrt(c0 * t / L) : -L;
+  valid = x > reflected;
+  return x;
+}
+
 }  // namespace rainflood::test_support

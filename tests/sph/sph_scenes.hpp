@@ -25,4 +25,15 @@ void run_solver(sph::Solver& solver, double t_end, double max_dt = 0.01);
 std::vector<double> column_tops(const sph::ParticleSnapshot& s, double spacing, double cell, double width, double height,
                                 int& columns_x);
 
+/// The furthest x beyond x_from where the water of a quasi-2-D dam break (channel `width` m wide along
+/// x) is still `depth` deep: the depth of each bin of `bin` m is its particle volume over the bin's
+/// area (robust: it does not hang on single particles), and the crossing is interpolated.
+double depth_front(const sph::ParticleSnapshot& snap, double x_from, double spacing, double width, double bin, double depth);
+
+/// Ritter's dry-bed dam break (reservoir depth H): where its depth falls to alpha H, at
+/// x = (2 - 3 sqrt(alpha)) sqrt(g H) t downstream of the dam. With a reservoir of length L behind a
+/// wall, the wave reflected from the wall reaches only x = 2 c0 t - 3 L (c0 t / L)^(1/3), so the
+/// profile beyond that is still Ritter's: `valid` says whether the returned point is.
+double ritter_depth_front(double alpha, double H, double t, double L, bool& valid);
+
 }  // namespace rainflood::test_support
