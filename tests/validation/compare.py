@@ -1,0 +1,226 @@
+#!/usr/bin/env python3
+"""Compares a validation run (the CSVs of validate_sph) with the analytic answer and the committed
+reference metrics of its case folder, writes metrics.json and a figure, exits non-zero on a miss.
+
+Usage: compare.py CASE_DIR RUN_DIR [--figure FILE.png]
+CASE_DIR holds reference.json: {"metrics": {name: {"max": x} | {"min": x}}}. A metric missing from a
+run, or outside its bound, fails the comparison with a one-line reason.
+"""
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+
+G = 9.81
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def read_meta(run):
+    return {r["key"]: r["value"] for r in read_csv(run / "meta.csv")}
+
+
+# ---------- analytic dam breaks (1-D shallow water, frictionless, flat) ----------
+
+def stoker_state(H, h1):
+    """Depth h2 and velocity u2 between the rarefaction and the shock, and the shock speed S, for a dam
+    break from depth H onto still water h1 > 0 (Stoker 1957): u2 = 2 (c0 - c2) from the rarefaction,
+    u2 = S (1 - h1/h2) and S^2 = g h2 (h1 + h2) / (2 h1) across the shock. Bisection on h2."""
+    c0 = math.sqrt(G * H)
+
+    def mismatch(h2):
+        S = math.sqrt(G * h2 * (h1 + h2) / (2.0 * h1))
+        return S * (1.0 - h1 / h2) - 2.0 * (c0 - math.sqrt(G * h2))
+
+    lo, hi = h1, H
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mismatch(mid) > 0:
+            hi = mid
+        else:
+            lo = mid
+    h2 = 0.5 * (lo + hi)
+    S = math.sqrt(G * h2 * (h1 + h2) / (2.0 * h1))
+    return h2, 2.0 * (c0 - math.sqrt(G * h2)), S
+
+
+def dam_break_depth(x, t, H, h1):
+    """Depth at x [m from the dam] and t [s] of the semi-infinite dam break (Ritter when h1 = 0)."""
+    c0 = math.sqrt(G * H)
+    xi = x / t
+    if xi <= -c0:
+        return H
+    if h1 <= 0:
+        return (2 * c0 - xi) ** 2 / (9 * G) if xi < 2 * c0 else 0.0
+    h2, u2, S = stoker_state(H, h1)
+    c2 = math.sqrt(G * h2)
+    if xi < u2 - c2:
+        return (2 * c0 - xi) ** 2 / (9 * G)
+    if xi < S:
+        return h2
+    return h1
+
+
+def dam_break_velocity_celerity(x, t, H, h1):
+    c0 = math.sqrt(G * H)
+    h = dam_break_depth(x, t, H, h1)
+    xi = x / t
+    if xi <= -c0:
+        return 0.0, c0
+    if h1 > 0:
+        h2, u2, S = stoker_state(H, h1)
+        if xi >= S:
+            return 0.0, math.sqrt(G * h1)
+        if xi >= u2 - math.sqrt(G * h2):
+            return u2, math.sqrt(G * h2)
+    return 2.0 / 3.0 * (c0 + xi), math.sqrt(G * max(h, 0.0))
+
+
+def reflected_head(t, H, h1, L):
+    """Where the rarefaction reflected from the reservoir's back wall (at x = -L) has got to at t: its
+    head runs on dx/dt = u + c of the undisturbed solution from (-L, L / c0). Beyond it the
+    semi-infinite solution holds."""
+    c0 = math.sqrt(G * H)
+    t0 = L / c0
+    if t <= t0:
+        return -L
+    x, tt, n = -L, t0, 4000
+    dt = (t - t0) / n
+    for _ in range(n):
+        u, c = dam_break_velocity_celerity(x, tt + 0.5 * dt, H, h1)
+        x += (u + c) * dt
+        tt += dt
+    return x
+
+
+def dam_break_metrics(run, meta, figure):
+    H, h1, L = float(meta["H_m"]), float(meta["h1_m"]), float(meta["reservoir_m"])
+    rows = read_csv(run / "profiles.csv")
+    times = sorted({float(r["t_s"]) for r in rows})
+    metrics, series = {}, []
+    worst_l1, worst_front = 0.0, 0.0
+    for t in times:
+        prof = [(float(r["x_m"]), float(r["depth_m"])) for r in rows if float(r["t_s"]) == t]
+        x_from = max(0.0, reflected_head(t, H, h1, L))
+        c0 = math.sqrt(G * H)
+        x_to = 2 * c0 * t if h1 <= 0 else stoker_state(H, h1)[2] * t + 0.3
+        sel = [(x, d) for x, d in prof if x_from <= x <= x_to]
+        num = sum(abs(d - dam_break_depth(x, t, H, h1)) for x, d in sel)
+        den = sum(dam_break_depth(x, t, H, h1) for x, d in sel)
+        l1 = num / den if den > 0 else float("nan")
+        # The front: the 0.2 H depth (dry bed) or the shock's mid depth (wet bed), furthest crossing.
+        if h1 <= 0:
+            level = 0.2 * H
+            exact = (2 - 3 * math.sqrt(0.2)) * c0 * t
+        else:
+            h2, _, S = stoker_state(H, h1)
+            level = 0.5 * (h1 + h2)
+            exact = S * t
+        front = None
+        for (xa, da), (xb, db) in zip(prof[::-1][1:], prof[::-1][:-1]):
+            if da >= level > db:
+                front = xa + (da - level) / (da - db) * (xb - xa)
+                break
+        front_err = (front - exact) / exact if front is not None and exact > x_from else float("nan")
+        T = t * math.sqrt(G / H)
+        metrics[f"t{t:.1f}_profile_l1"] = l1
+        metrics[f"t{t:.1f}_front_error"] = front_err
+        if T > 3.0:  # after the start-up (Ritter's dam vanishes at once, a real column accelerates)
+            worst_l1 = max(worst_l1, l1)
+            if not math.isnan(front_err):
+                worst_front = max(worst_front, abs(front_err))
+        series.append((t, prof, x_from, x_to))
+    metrics["profile_l1_after_startup"] = worst_l1
+    metrics["front_error_after_startup"] = worst_front
+    if figure:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(figsize=(9, 4.5))
+        for k, (t, prof, x_from, x_to) in enumerate(series):
+            col = f"C{k}"
+            xs = [x for x, _ in prof if -L <= x <= 4.3]
+            ax.plot(xs, [d for x, d in prof if -L <= x <= 4.3], ".", color=col, ms=3, label=f"SPH t = {t:.1f} s")
+            fine = [-L + i * (4.3 + L) / 800 for i in range(801)]
+            ax.plot(fine, [dam_break_depth(x, t, H, h1) for x in fine], "-", color=col, lw=1)
+            ax.axvline(x_from, color=col, lw=0.5, ls=":")
+        name = "Ritter (dry bed)" if h1 <= 0 else f"Stoker (wet bed, h1 = {h1:.2f} m)"
+        ax.set_title(f"Dam break, H = {H} m: SPH (dots, s = {meta['spacing_m']} m) against {name} (lines); "
+                     "dotted: reflected wave", fontsize=9)
+        ax.set_xlabel("x from the dam [m]")
+        ax.set_ylabel("depth [m]")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(figure, dpi=110)
+    return metrics
+
+
+def lake_metrics(run, meta, figure):
+    rows = read_csv(run / "series.csv")
+    t = [float(r["t_s"]) for r in rows]
+    vmax = [float(r["max_speed_m_s"]) for r in rows]
+    vrms = [float(r["rms_speed_m_s"]) for r in rows]
+    spread = [float(r["surface_spread_m"]) for r in rows]
+    s = float(meta["spacing_m"])
+    m = {
+        "max_speed_m_s": max(vmax),
+        "rms_speed_m_s": max(vrms),
+        "surface_spread_over_s": max(spread) / s,
+        "surface_drift_m": max(float(r["surface_mean_m"]) for r in rows) - min(float(r["surface_mean_m"]) for r in rows),
+    }
+    if figure:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(1, 2, figsize=(9, 3.5))
+        ax[0].plot(t, vmax, label="largest particle speed")
+        ax[0].plot(t, vrms, label="rms speed")
+        ax[0].set_xlabel("t [s]")
+        ax[0].set_ylabel("m/s")
+        ax[0].legend(fontsize=8)
+        ax[1].plot(t, [v / s for v in spread])
+        ax[1].axhline(0.5, color="k", lw=0.5, ls="--")
+        ax[1].set_xlabel("t [s]")
+        ax[1].set_ylabel("surface spread / s")
+        fig.suptitle(f"Lake at rest on a bumpy bowl, s = {s} m: the water should stay still", fontsize=9)
+        fig.tight_layout()
+        fig.savefig(figure, dpi=110)
+    return m
+
+
+def main(argv):
+    if len(argv) < 3:
+        print("usage: compare.py CASE_DIR RUN_DIR [--figure FILE.png]", file=sys.stderr)
+        return 2
+    case, run = Path(argv[1]), Path(argv[2])
+    figure = argv[argv.index("--figure") + 1] if "--figure" in argv else None
+    meta = read_meta(run)
+    kind = meta["case"]
+    metrics = lake_metrics(run, meta, figure) if kind == "lake_at_rest" else dam_break_metrics(run, meta, figure)
+    # Mass: the particle count (each particle is an exact integer volume) at the start and the end.
+    metrics["volume_error_particles"] = abs(int(meta["particles_end"]) - int(meta["particles_start"]))
+    metrics["wall_s"] = float(meta["wall_s"])
+    (run / "metrics.json").write_text(json.dumps({"meta": meta, "metrics": metrics}, indent=2))
+    reference = json.loads((case / "reference.json").read_text())
+    failed = []
+    for name, bound in reference["metrics"].items():
+        value = metrics.get(name)
+        if value is None or (isinstance(value, float) and math.isnan(value)):
+            failed.append(f"{name}: not measured")
+        elif "max" in bound and value > bound["max"]:
+            failed.append(f"{name} = {value:.4g}: expected at most {bound['max']}")
+        elif "min" in bound and value < bound["min"]:
+            failed.append(f"{name} = {value:.4g}: expected at least {bound['min']}")
+    for name, value in metrics.items():
+        print(f"{kind}: {name} = {value:.4g}" if isinstance(value, float) else f"{kind}: {name} = {value}")
+    for f in failed:
+        print(f"{case.name}: {f}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
