@@ -50,6 +50,8 @@ endif()
 
 add_subdirectory(bench)
 
+rainflood_test(validation_tests SOURCES validation/fill_spill.cpp validation/fill_spill_test.cpp LIBS rainflood_core)
+
 # Validation (tests/validation/, docs/VALIDATION.md): each case's reduced run and its comparison
 # against the analytic answer and the committed reference metrics.
 add_executable(validate_sph validation/validate_sph.cpp sph/sph_scenes.cpp)

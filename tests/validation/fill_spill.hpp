@@ -1,0 +1,27 @@
+#pragma once
+// The static equilibrium of water on a closed DEM: fill-spill-merge (Barnes, Callaghan and Wickert
+// 2020, "Computing water flow through complex landscapes, part 3: fill-spill-merge", Earth Surf.
+// Dynam. 8, 431-445, doi:10.5194/esurf-8-431-2020), written here as a test utility: the reference
+// the rain-on-real-DEM validation compares rainflood's final lakes with.
+//
+// Water given per cell runs down the steepest D8 descent to its pit; each pit's lake fills, level
+// and flat, until it reaches its spill point, beyond which the excess runs on to the lake downstream;
+// two lakes that meet at a spill level merge and fill together. The domain's edge is closed.
+#include <vector>
+
+#include "core/grid.hpp"
+
+namespace rainflood::validation {
+
+struct FillSpillResult {
+  core::Grid<float> depth;  ///< water depth per cell [m]
+  double held_m3 = 0;       ///< water in the lakes, = the water given
+  int lakes = 0;            ///< lakes holding water at the end
+};
+
+/// @param elevation [m], NaN = nodata (no water goes there, none comes from there)
+/// @param water_m depth of water given per cell [m] (e.g. the storm's depth over the rain area)
+/// @param cell_area_m2 the area of one cell
+FillSpillResult fill_spill_merge(const core::Grid<float>& elevation, const core::Grid<float>& water_m, double cell_area_m2);
+
+}  // namespace rainflood::validation
