@@ -63,20 +63,18 @@ struct NeighbourGridView {
 
 RAINFLOOD_HD inline int grid_coord(float v, float inv_cell) { return static_cast<int>(floorf(v * inv_cell)); }
 
-/// Bits 0..2 of v spread to bits 0, 3, 6.
-RAINFLOOD_HD inline std::uint32_t spread_3_bits(std::uint32_t v) { return (v & 1u) | ((v & 2u) << 2) | ((v & 4u) << 4); }
-
 /// The bucket of cell (cx, cy, cz): cells are grouped in tiles of 8 x 8 x 8, whose 512 cells take
-/// consecutive buckets in Morton order (so that neighbouring cells sit close in memory once the
-/// particles are sorted by bucket), and the tiles are scattered over the table by a spatial hash
-/// (so that a wide, shallow domain still spreads over the whole table). Negative coordinates wrap
-/// consistently (two's complement: the tile is the floor of c / 8).
+/// consecutive buckets row by row (x fastest), so that neighbouring cells sit close in memory once the
+/// particles are sorted by bucket and three x-adjacent cells of a tile are one contiguous range; the
+/// tiles are scattered over the table by a spatial hash (so that a wide, shallow domain still spreads
+/// over the whole table). Negative coordinates wrap consistently (two's complement: the tile is the
+/// floor of c / 8).
 RAINFLOOD_HD inline std::uint32_t hash_cell(int cx, int cy, int cz, std::uint32_t mask) {
   const auto ux = static_cast<std::uint32_t>(cx);
   const auto uy = static_cast<std::uint32_t>(cy);
   const auto uz = static_cast<std::uint32_t>(cz);
   const std::uint32_t tile = ((ux >> 3) * 73856093u) ^ ((uy >> 3) * 19349663u) ^ ((uz >> 3) * 83492791u);
-  const std::uint32_t local = spread_3_bits(ux & 7u) | (spread_3_bits(uy & 7u) << 1) | (spread_3_bits(uz & 7u) << 2);
+  const std::uint32_t local = (ux & 7u) | ((uy & 7u) << 3) | ((uz & 7u) << 6);
   return ((tile << 9) | local) & mask;
 }
 
@@ -84,32 +82,53 @@ RAINFLOOD_HD inline std::uint32_t hash_cell(int cx, int cy, int cz, std::uint32_
 /// (dx, dy, dz) = r - r_j. Every particle within h lies in one of the 27 cells around i's (cells are
 /// h wide), so each distinct bucket of those cells is scanned once, and the distance alone decides:
 /// a particle of another cell that shares a bucket is either beyond h or one of the 27 cells' own.
+/// Per row of three x-adjacent cells inside one tile the three buckets are consecutive: one range.
 template <class F>
 RAINFLOOD_HD inline void for_each_neighbour(const NeighbourGridView& g, const ParticleView& v, float xi, float yi,
                                             float zi, float h2, F&& f) {
   const int cx = grid_coord(xi, g.inv_cell);
   const int cy = grid_coord(yi, g.inv_cell);
   const int cz = grid_coord(zi, g.inv_cell);
+  auto scan = [&](std::uint32_t first, std::uint32_t end) {
+    for (std::uint32_t j = first; j < end; ++j) {
+      const float dx = xi - v.x[j];
+      const float dy = yi - v.y[j];
+      const float dz = zi - v.z[j];
+      const float r2 = dx * dx + dy * dy + dz * dz;
+      if (r2 < h2) f(j, dx, dy, dz, r2);
+    }
+  };
+  // The row's three buckets are consecutive when cx - 1 and cx + 1 share a tile and the mask keeps
+  // the 9 local bits (tables of at least 1024 buckets).
+  const bool row_in_tile = ((static_cast<std::uint32_t>(cx - 1) >> 3) == (static_cast<std::uint32_t>(cx + 1) >> 3)) && g.table_mask >= 511u;
   std::uint32_t seen[27];
   RAINFLOOD_UNROLL
-  for (int c = 0; c < 27; ++c) {
-        const int ox = c % 3 - 1;
-        const int oy = (c / 3) % 3 - 1;
-        const int oz = c / 9 - 1;
-        const std::uint32_t b = hash_cell(cx + ox, cy + oy, cz + oz, g.table_mask);
-        bool again = false;
-        RAINFLOOD_UNROLL
-        for (int k = 0; k < c; ++k) again = again || seen[k] == b;
-        seen[c] = b;
-        if (again) continue;
-        const std::uint32_t end = g.bucket_offset[b + 1];
-        for (std::uint32_t j = g.bucket_offset[b]; j < end; ++j) {
-          const float dx = xi - v.x[j];
-          const float dy = yi - v.y[j];
-          const float dz = zi - v.z[j];
-          const float r2 = dx * dx + dy * dy + dz * dz;
-          if (r2 < h2) f(j, dx, dy, dz, r2);
-        }
+  for (int row = 0; row < 9; ++row) {
+    const int oy = row % 3 - 1;
+    const int oz = row / 3 - 1;
+    std::uint32_t b[3];
+    bool again[3];
+    RAINFLOOD_UNROLL
+    for (int k = 0; k < 3; ++k) {
+      b[k] = hash_cell(cx + k - 1, cy + oy, cz + oz, g.table_mask);
+      again[k] = false;
+      RAINFLOOD_UNROLL
+      for (int q = 0; q < 3 * row; ++q) again[k] = again[k] || seen[q] == b[k];
+    }
+    seen[3 * row] = b[0];
+    seen[3 * row + 1] = b[1];
+    seen[3 * row + 2] = b[2];
+    if (row_in_tile && !again[0] && !again[1] && !again[2]) {
+      scan(g.bucket_offset[b[0]], g.bucket_offset[b[2] + 1]);
+      continue;
+    }
+    // Across a tile edge (or a bucket met before): bucket by bucket, each once.
+    RAINFLOOD_UNROLL
+    for (int k = 0; k < 3; ++k) {
+      bool dup = again[k];
+      for (int q = 0; q < k; ++q) dup = dup || b[q] == b[k];
+      if (!dup) scan(g.bucket_offset[b[k]], g.bucket_offset[b[k] + 1]);
+    }
   }
 }
 

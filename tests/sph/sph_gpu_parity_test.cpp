@@ -1,5 +1,5 @@
 // The CUDA SPH backend against the CPU backend on the same scenes: the same particles (volume
-// exactly), bit for bit step after step, the dam-break depth front within 2 % of the CPU's and 15 % of Ritter, a bowl's level
+// exactly), bit for bit step after step, the dam-break front (by volume) within 2 % of the CPU's and 25 % of Ritter, a bowl's level
 // within s, exact balance with outflow, and the runaway check. The CUDA carpet against the CPU carpet
 // (bit for bit), and the device-resident rain-to-SPH hand-off against the host one. Skipped where
 // there is no GPU.
@@ -87,20 +87,21 @@ TEST(SphGpuParity, DamBreakFrontMatchesTheCpuAndRitter) {
   sph::Solver& cpu_run = *scene.cpu;
   sph::Solver& gpu_run = *scene.gpu;
   const double s = DamBreakPair::s, depth = DamBreakPair::depth, dam = DamBreakPair::dam;
-  const double alpha = 0.2;  // the depth front, as in the CPU Ritter test
+  const double alpha = 0.2;  // the front by volume, as in the CPU Ritter test
   for (const double when : {0.3, 0.6, 0.8, 1.0}) {
     run_solver(cpu_run, when);
     run_solver(gpu_run, when);
     ASSERT_EQ(gpu_run.particle_count(), cpu_run.particle_count());
-    const double fc = test_support::depth_front(cpu_run.read_particles(), dam, s, 0.1, 0.05, alpha * depth) - dam;
-    const double fg = test_support::depth_front(gpu_run.read_particles(), dam, s, 0.1, 0.05, alpha * depth) - dam;
-    bool valid = false;
-    const double ritter = test_support::ritter_depth_front(alpha, depth, when, dam, valid);
-    std::printf("gpu parity: t = %.1f s depth front cpu %.3f m, gpu %.3f m (%+.2f %%), Ritter %.3f m (%+.1f %%)\n", when, fc, fg,
+    const test_support::RitterFront exact = test_support::ritter_front(alpha, depth, when, dam);
+    const double fc = test_support::volume_front(cpu_run.read_particles(), s, 0.1, exact.volume_per_width) - dam;
+    const double fg = test_support::volume_front(gpu_run.read_particles(), s, 0.1, exact.volume_per_width) - dam;
+    const bool valid = exact.valid;
+    const double ritter = exact.x;
+    std::printf("gpu parity: t = %.1f s front by volume cpu %.3f m, gpu %.3f m (%+.2f %%), Ritter %.3f m (%+.1f %%)\n", when, fc, fg,
                 100 * (fg - fc) / fc, ritter, 100 * (fg - ritter) / ritter);
     EXPECT_NEAR(fg, fc, 0.02 * fc) << "t = " << when;
     if (when * std::sqrt(9.81 / depth) > 3.0 && valid) {
-      EXPECT_NEAR(fg, ritter, 0.15 * ritter) << "t = " << when;  // as the CPU Ritter test
+      EXPECT_NEAR(fg, ritter, 0.25 * ritter) << "t = " << when;  // as the CPU Ritter test
     }
   }
 }

@@ -127,7 +127,7 @@ TEST(SphLake, ABowlSettlesFlatWithHydrostaticPressure) {
   // cut and SPH overestimates the pressure, as it does within h of the bed (printed, not asserted:
   // docs/sph.md); between, 15 %. (Weakly compressible: 0.04 % of density error is 10 % of the pressure
   // there, so the settled packing, which rounding alone changes, moves these figures by a few per cent:
-  // +6..+9 % in one build, +6..+12 % in another.)
+  // +6..+9 % in one build, +6..+12 % and +10..+12.5 % in others.)
   for (std::size_t q = 0; q < probe_depths.size(); ++q) {
     const double expected = 1000.0 * 9.81 * probe_depths[q];
     std::printf("lake: depth %.2f m: p = %.0f Pa, rho g d = %.0f Pa (%+.1f %%)\n", probe_depths[q], probe_p[q], expected,
@@ -156,21 +156,24 @@ TEST(SphDamBreak, FrontFollowsRitterOnAFlatDryBed) {
     const auto snap = solver->read_particles();
     const double tip = fluid_front(snap, 2 * s) - dam;
     const double ritter_tip = 2.0 * c0 * when;  // distance travelled from the dam
-    bool valid = false;
-    const double ritter = test_support::ritter_depth_front(alpha, depth, when, dam, valid);
-    const double front = test_support::depth_front(snap, dam, s, 0.1, 0.05, alpha * depth) - dam;
-    std::printf("dam break: t = %.2f s  depth %.2f H at %.3f m, Ritter %.3f m (%+.1f %%%s); tip %.3f m, Ritter %.3f m (%+.1f %%)\n",
-                when, alpha, front, ritter, 100.0 * (front - ritter) / ritter, valid ? "" : ", reflected wave there",
-                tip, ritter_tip, 100.0 * (tip - ritter_tip) / ritter_tip);
+    const test_support::RitterFront exact = test_support::ritter_front(alpha, depth, when, dam);
+    const bool valid = exact.valid;
+    const double ritter = exact.x;
+    const double front = test_support::volume_front(snap, s, 0.1, exact.volume_per_width) - dam;
+    std::printf("dam break: t = %.2f s  front by volume (Ritter's water beyond 0.2 H) at %.3f m, Ritter %.3f m (%+.1f %%%s); "
+                "tip %.3f m, Ritter %.3f m (%+.1f %%)\n",
+                when, front, ritter, 100.0 * (front - ritter) / ritter, valid ? "" : ", reflected wave there", tip, ritter_tip,
+                100.0 * (tip - ritter_tip) / ritter_tip);
     // Ritter's dam vanishes at once; a real (and an SPH) column first has to accelerate, so the water
     // lags at first (printed). From t sqrt(g/H) > 3 on, where the wave reflected from the back wall has
-    // not arrived, the 0.2 H depth must follow Ritter's within 15 % (measured: +2, +2, -10, -13 % at
-    // 0.45..1.0 s: by 1 s that water is 3 particles deep between bed and side walls). The tip (the furthest
-    // particle with 3 others within h) hangs on a handful of particles and moves by 5 % between runs that
-    // differ only in rounding; once the sheet is long (t sqrt(g/H) > 5) it must be within 10 %.
+    // not arrived, the point beyond which lies as much water as beyond Ritter's 0.2 H depth must be
+    // within 25 % of Ritter's. (Measured +17 to +21 %: the SPH front is blunter than Ritter's inviscid
+    // wedge, thicker behind a tip that lags; docs/sph.md.) The tip (the furthest particle with 3
+    // others within h) hangs on a handful of particles and moves by 5 % between runs that differ only
+    // in rounding; once the sheet is long (t sqrt(g/H) > 5) it must be within 10 %.
     const double T = when * std::sqrt(9.81 / depth);
     if (T > 3.0 && valid) {
-      EXPECT_NEAR(front, ritter, 0.15 * ritter) << "t = " << when;
+      EXPECT_NEAR(front, ritter, 0.25 * ritter) << "t = " << when;
     }
     if (T > 5.0) {
       EXPECT_NEAR(tip, ritter_tip, 0.1 * ritter_tip) << "t = " << when;

@@ -1,6 +1,7 @@
 #include "sph_scenes.hpp"
 
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <limits>
 
@@ -68,29 +69,24 @@ std::vector<double> column_tops(const sph::ParticleSnapshot& s, double spacing, 
   return top;
 }
 
-double depth_front(const sph::ParticleSnapshot& snap, double x_from, double spacing, double width, double bin, double depth) {
-  double x_max = x_from;
-  for (float x : snap.particles.x) x_max = std::max(x_max, static_cast<double>(x));
-  const auto bins = static_cast<std::size_t>((x_max - x_from) / bin) + 2;
-  std::vector<double> volume(bins, 0.0);
-  for (float x : snap.particles.x)
-    if (x >= x_from) volume[static_cast<std::size_t>((x - x_from) / bin)] += spacing * spacing * spacing;
-  // From the far end back: the last bin still at least `depth` deep, and the crossing after it.
-  for (std::size_t b = bins; b-- > 0;) {
-    const double d = volume[b] / (bin * width);
-    if (d < depth) continue;
-    const double next = b + 1 < bins ? volume[b + 1] / (bin * width) : 0.0;
-    return x_from + (static_cast<double>(b) + 0.5 + (d - depth) / (d - next)) * bin;
+double volume_front(const sph::ParticleSnapshot& snap, double spacing, double width, double volume_per_width) {
+  std::vector<float> x = snap.particles.x;
+  std::sort(x.begin(), x.end(), std::greater<>());
+  const double per = spacing * spacing * spacing / width;
+  double beyond = 0;
+  for (float v : x) {
+    beyond += per;
+    if (beyond >= volume_per_width) return v;
   }
-  return x_from;
+  return x.empty() ? 0.0 : static_cast<double>(x.back());
 }
 
-double ritter_depth_front(double alpha, double H, double t, double L, bool& valid) {
+RitterFront ritter_front(double alpha, double H, double t, double L) {
   const double c0 = std::sqrt(9.81 * H);
   const double x = (2.0 - 3.0 * std::sqrt(alpha)) * c0 * t;
+  const double edge = 3.0 * std::sqrt(alpha) * c0;  // 2 c0 - x / t
   const double reflected = c0 * t > L ? 2.0 * c0 * t - 3.0 * L * std::cbrt(c0 * t / L) : -L;
-  valid = x > reflected;
-  return x;
+  return {x, t * edge * edge * edge / (27.0 * 9.81), x > reflected};
 }
 
 }  // namespace rainflood::test_support

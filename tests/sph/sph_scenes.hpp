@@ -25,15 +25,21 @@ void run_solver(sph::Solver& solver, double t_end, double max_dt = 0.01);
 std::vector<double> column_tops(const sph::ParticleSnapshot& s, double spacing, double cell, double width, double height,
                                 int& columns_x);
 
-/// The furthest x beyond x_from where the water of a quasi-2-D dam break (channel `width` m wide along
-/// x) is still `depth` deep: the depth of each bin of `bin` m is its particle volume over the bin's
-/// area (robust: it does not hang on single particles), and the crossing is interpolated.
-double depth_front(const sph::ParticleSnapshot& snap, double x_from, double spacing, double width, double bin, double depth);
+/// The front of a quasi-2-D dam break (channel `width` m wide along x) by volume: the x beyond which
+/// the water amounts to `volume_per_width` [m^2] (m^3 per metre of width). A sum over hundreds of
+/// particles, so it does not hang on single particles or on the noise of a depth per bin.
+double volume_front(const sph::ParticleSnapshot& snap, double spacing, double width, double volume_per_width);
 
-/// Ritter's dry-bed dam break (reservoir depth H): where its depth falls to alpha H, at
-/// x = (2 - 3 sqrt(alpha)) sqrt(g H) t downstream of the dam. With a reservoir of length L behind a
-/// wall, the wave reflected from the wall reaches only x = 2 c0 t - 3 L (c0 t / L)^(1/3), so the
-/// profile beyond that is still Ritter's: `valid` says whether the returned point is.
-double ritter_depth_front(double alpha, double H, double t, double L, bool& valid);
+/// Ritter's dry-bed dam break (reservoir depth H) at t: the point where the depth is alpha H,
+/// x = (2 - 3 sqrt(alpha)) sqrt(g H) t downstream of the dam, and the water beyond it,
+/// t (3 sqrt(alpha) c0)^3 / (27 g) per metre of width. With a reservoir of length L behind a wall,
+/// the wave reflected from the wall reaches only x = 2 c0 t - 3 L (c0 t / L)^(1/3); beyond that the
+/// solution is still Ritter's, and `valid` says whether the point lies there.
+struct RitterFront {
+  double x;                 ///< [m from the dam]
+  double volume_per_width;  ///< [m^2] downstream of x
+  bool valid;
+};
+RitterFront ritter_front(double alpha, double H, double t, double L);
 
 }  // namespace rainflood::test_support
