@@ -41,6 +41,7 @@ if(RAINFLOOD_WITH_GIS)
             gis/storm_grid_test.cpp
     LIBS rainflood_gis GDAL::GDAL PkgConfig::NETCDF nlohmann_json::nlohmann_json)
   rainflood_test(cli_tests SOURCES cli/bad_input_test.cpp cli/cli_test.cpp cli/run_test.cpp
+    validation/rain_on_dem_test.cpp validation/fill_spill.cpp
     LIBS rainflood_gis GDAL::GDAL nlohmann_json::nlohmann_json)
   foreach(t cli_tests gis_tests)
     add_dependencies(${t} rainflood)
