@@ -19,12 +19,16 @@ set(RAINFLOOD_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "the proje
 set(RAINFLOOD_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python with Debian's xarray, for the read-back tests")
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/test_paths.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/test_paths.hpp @ONLY)
 
+# TIMEOUT [s] per test case, default 600.
 function(rainflood_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 600)
+  endif()
   add_executable(${name} ${T_SOURCES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main rainflood_warnings)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT})
 endfunction()
 
 # Core and rain: no GDAL, so they build on the GPU machine too.
@@ -40,9 +44,10 @@ if(RAINFLOOD_WITH_GIS)
     SOURCES gis/dem_roundtrip_test.cpp gis/geographic_test.cpp gis/writers_test.cpp gis/sample_dems_test.cpp
             gis/storm_grid_test.cpp
     LIBS rainflood_gis GDAL::GDAL PkgConfig::NETCDF nlohmann_json::nlohmann_json)
+  # The rain-on-DEM validation runs 20 min of a storm: 514 s alone on 2 cores, more under ctest -j.
   rainflood_test(cli_tests SOURCES cli/bad_input_test.cpp cli/cli_test.cpp cli/run_test.cpp
     validation/rain_on_dem_test.cpp validation/fill_spill.cpp
-    LIBS rainflood_gis GDAL::GDAL nlohmann_json::nlohmann_json)
+    LIBS rainflood_gis GDAL::GDAL nlohmann_json::nlohmann_json TIMEOUT 1500)
   foreach(t cli_tests gis_tests)
     add_dependencies(${t} rainflood)
     target_compile_definitions(${t} PRIVATE RAINFLOOD_EXE="$<TARGET_FILE:rainflood>")
