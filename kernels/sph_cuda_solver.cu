@@ -375,7 +375,7 @@ private:
     m_mask = table - 1;
     m_offset.resize(table + 2);
     m_offset.zero(m_stream);
-    const float inv = 1.0f / m_run.params.kernel.h;
+    const float inv = static_cast<float>(m_run.neighbour_cells_per_h) / m_run.params.kernel.h;
     bucket_keys_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(m_x.get(), m_y.get(), m_z.get(), m_n, inv, m_mask, m_key.get(),
                                                                    m_index.get(), m_offset.get());
     RAINFLOOD_CUDA_CHECK_LAUNCH("bucket_keys_kernel");
@@ -420,7 +420,8 @@ private:
     update_column_top();
     m_profile->mark(PhaseProfile::Density);
     const physics::ParticleView v = view();
-    const physics::NeighbourGridView g{m_offset.get(), m_mask, 1.0f / m_run.params.kernel.h};
+    const physics::NeighbourGridView g{m_offset.get(), m_mask, static_cast<float>(m_run.neighbour_cells_per_h) / m_run.params.kernel.h,
+                                       m_run.neighbour_cells_per_h};
     const physics::BedView b = bed_view();
     const physics::SphParams p = m_run.params;
     sph_density_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(v, g, b, p);

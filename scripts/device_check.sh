@@ -3,7 +3,7 @@
 # benchmarks from source in one go, run the tests and the benchmarks. Logs go to $OUT when set.
 # Usage: bash scripts/device_check.sh [rain bench args...]
 # Env: CTEST_REGEX (only the tests it matches), SKIP_RAIN_BENCH=1, SKIP_SPH_BENCH=1, SPH_BENCH_SECONDS,
-#      SPH_BENCH_MIN_N, SPH_BENCH_CPU_MAX_N
+#      SPH_BENCH_MIN_N, SPH_BENCH_CPU_MAX_N, SPH_BENCH_CELLS (neighbour cells per h to compare, e.g. 1,2)
 set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 out=${OUT:-$root/device_out}
@@ -31,5 +31,5 @@ if command -v compute-sanitizer >/dev/null; then
   echo "== racecheck rc=$? $(grep -E 'RACECHECK SUMMARY|ERROR SUMMARY' "$out/racecheck.log")"
 fi
 if [[ "${SKIP_RAIN_BENCH:-}" != 1 ]]; then "$build/tests/bench/rain_bench" "$@" 2>&1 | tee "$out/rain_bench.txt"; fi
-if [[ "${SKIP_SPH_BENCH:-}" != 1 ]]; then RAINFLOOD_SPH_PROFILE=1 "$build/tests/bench/sph_bench" --min-n ${SPH_BENCH_MIN_N:-1e5} --max-n ${SPH_BENCH_CPU_MAX_N:-1e6} --gpu-max-n 1e7 --seconds ${SPH_BENCH_SECONDS:-2} 2>&1 | tee "$out/sph_bench.txt"; fi
+if [[ "${SKIP_SPH_BENCH:-}" != 1 ]]; then RAINFLOOD_SPH_PROFILE=1 "$build/tests/bench/sph_bench" --min-n ${SPH_BENCH_MIN_N:-1e5} --max-n ${SPH_BENCH_CPU_MAX_N:-1e6} --gpu-max-n 1e7 --seconds ${SPH_BENCH_SECONDS:-2} --cells-per-h ${SPH_BENCH_CELLS:-1} 2>&1 | tee "$out/sph_bench.txt"; fi
 exit $rc

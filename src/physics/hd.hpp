@@ -6,9 +6,24 @@
 #define RAINFLOOD_HD
 #endif
 
-/// Unrolls the loop that follows on the GPU (registers instead of local memory); nothing on the CPU.
+/// Keeps the loop that follows rolled on the GPU: a neighbour loop unrolled around a large body
+/// multiplies the code past the instruction cache (measured: 2-3x slower, docs/PERFORMANCE.md).
 #if defined(__CUDA_ARCH__)
-#define RAINFLOOD_UNROLL _Pragma("unroll")
+#define RAINFLOOD_NO_UNROLL _Pragma("unroll 1")
 #else
-#define RAINFLOOD_UNROLL
+#define RAINFLOOD_NO_UNROLL
 #endif
+
+namespace rainflood::physics {
+
+/// A load of data that no thread writes during the kernel (the read-only data cache on the GPU).
+template <class T>
+RAINFLOOD_HD inline T read_only(const T* p) {
+#if defined(__CUDA_ARCH__)
+  return __ldg(p);
+#else
+  return *p;
+#endif
+}
+
+}  // namespace rainflood::physics

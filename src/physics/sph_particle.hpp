@@ -53,22 +53,23 @@ struct ParticleView {
   std::int64_t n;
 };
 
-/// The neighbour grid: cells of size h hashed into a power-of-two table; the particles are sorted by
-/// bucket, bucket b holding particles [offset[b], offset[b+1]).
+/// The neighbour grid: cells of size h / reach hashed into a power-of-two table of at least 1024
+/// buckets; the particles are sorted by bucket, bucket b holding particles [offset[b], offset[b+1]).
 struct NeighbourGridView {
   const std::uint32_t* bucket_offset;  ///< table_mask + 2 entries
-  std::uint32_t table_mask;            ///< table size - 1
-  float inv_cell;                      ///< 1 / cell size [1/m]
+  std::uint32_t table_mask;            ///< table size - 1, at least 1023
+  float inv_cell;                      ///< 1 / cell size = reach / h [1/m]
+  int reach;                           ///< cells per support radius h, 1 to 3: the search is (2 reach + 1)^3 cells
 };
 
 RAINFLOOD_HD inline int grid_coord(float v, float inv_cell) { return static_cast<int>(floorf(v * inv_cell)); }
 
 /// The bucket of cell (cx, cy, cz): cells are grouped in tiles of 8 x 8 x 8, whose 512 cells take
 /// consecutive buckets row by row (x fastest), so that neighbouring cells sit close in memory once the
-/// particles are sorted by bucket and three x-adjacent cells of a tile are one contiguous range; the
-/// tiles are scattered over the table by a spatial hash (so that a wide, shallow domain still spreads
-/// over the whole table). Negative coordinates wrap consistently (two's complement: the tile is the
-/// floor of c / 8).
+/// particles are sorted by bucket and x-adjacent cells of a tile are one contiguous range; the tiles
+/// are scattered over the table by a spatial hash (so that a wide, shallow domain still spreads over
+/// the whole table). Negative coordinates wrap consistently (two's complement: the tile is the floor
+/// of c / 8, the local coordinate c & 7).
 RAINFLOOD_HD inline std::uint32_t hash_cell(int cx, int cy, int cz, std::uint32_t mask) {
   const auto ux = static_cast<std::uint32_t>(cx);
   const auto uy = static_cast<std::uint32_t>(cy);
@@ -78,58 +79,53 @@ RAINFLOOD_HD inline std::uint32_t hash_cell(int cx, int cy, int cz, std::uint32_
   return ((tile << 9) | local) & mask;
 }
 
-/// Calls f(j, dx, dy, dz, r2) for every particle j (i itself included) with |r - r_j| < h, where
-/// (dx, dy, dz) = r - r_j. Every particle within h lies in one of the 27 cells around i's (cells are
-/// h wide), so each distinct bucket of those cells is scanned once, and the distance alone decides:
-/// a particle of another cell that shares a bucket is either beyond h or one of the 27 cells' own.
-/// Per row of three x-adjacent cells inside one tile the three buckets are consecutive: one range.
-template <class F>
-RAINFLOOD_HD inline void for_each_neighbour(const NeighbourGridView& g, const ParticleView& v, float xi, float yi,
-                                            float zi, float h2, F&& f) {
+/// Calls range(first, end) for the particles [first, end) of the (2 reach + 1)^3 cells around the
+/// point's cell, z rows outer, y rows inner, x ascending within a row. A row of 2 reach + 1 <= 8 cells
+/// spans at most two tiles, and within a tile x-adjacent cells have consecutive buckets: at most two
+/// ranges per row. No bucket is met twice: any two of these cells differ in their 9 local bits (they
+/// differ by less than 8 in each coordinate), which the mask keeps.
+template <class R>
+RAINFLOOD_HD inline void for_each_neighbour_range(const NeighbourGridView& g, float xi, float yi, float zi, R&& range) {
+  const int r = g.reach;
   const int cx = grid_coord(xi, g.inv_cell);
   const int cy = grid_coord(yi, g.inv_cell);
   const int cz = grid_coord(zi, g.inv_cell);
-  auto scan = [&](std::uint32_t first, std::uint32_t end) {
+  const int x_lo = cx - r;
+  const int x_end = cx + r + 1;
+  // The first cell of the tile after x_lo's (x_lo & 7 is its local coordinate, negatives included).
+  const int next_tile = x_lo + 8 - (x_lo & 7);
+  const int split = next_tile < x_end ? next_tile : x_end;
+  RAINFLOOD_NO_UNROLL
+  for (int oz = -r; oz <= r; ++oz) {
+    RAINFLOOD_NO_UNROLL
+    for (int oy = -r; oy <= r; ++oy) {
+      const std::uint32_t b = hash_cell(x_lo, cy + oy, cz + oz, g.table_mask);
+      range(read_only(g.bucket_offset + b), read_only(g.bucket_offset + b + static_cast<std::uint32_t>(split - x_lo)));
+      if (split < x_end) {
+        const std::uint32_t b2 = hash_cell(split, cy + oy, cz + oz, g.table_mask);
+        range(read_only(g.bucket_offset + b2), read_only(g.bucket_offset + b2 + static_cast<std::uint32_t>(x_end - split)));
+      }
+    }
+  }
+}
+
+/// Calls f(j, dx, dy, dz, r2) for every particle j (i itself included) with |r - r_j| < h, where
+/// (dx, dy, dz) = r - r_j, in the order of for_each_neighbour_range (the same on CPU and GPU, so
+/// that the sums round alike). Every particle within h lies in one of the searched cells; a particle
+/// of a far cell that shares a bucket lies beyond h, so the distance alone decides.
+template <class F>
+RAINFLOOD_HD inline void for_each_neighbour(const NeighbourGridView& g, const ParticleView& v, float xi, float yi,
+                                            float zi, float h2, F&& f) {
+  for_each_neighbour_range(g, xi, yi, zi, [&](std::uint32_t first, std::uint32_t end) {
+    RAINFLOOD_NO_UNROLL
     for (std::uint32_t j = first; j < end; ++j) {
-      const float dx = xi - v.x[j];
-      const float dy = yi - v.y[j];
-      const float dz = zi - v.z[j];
+      const float dx = xi - read_only(v.x + j);
+      const float dy = yi - read_only(v.y + j);
+      const float dz = zi - read_only(v.z + j);
       const float r2 = dx * dx + dy * dy + dz * dz;
       if (r2 < h2) f(j, dx, dy, dz, r2);
     }
-  };
-  // The row's three buckets are consecutive when cx - 1 and cx + 1 share a tile and the mask keeps
-  // the 9 local bits (tables of at least 1024 buckets).
-  const bool row_in_tile = ((static_cast<std::uint32_t>(cx - 1) >> 3) == (static_cast<std::uint32_t>(cx + 1) >> 3)) && g.table_mask >= 511u;
-  std::uint32_t seen[27];
-  RAINFLOOD_UNROLL
-  for (int row = 0; row < 9; ++row) {
-    const int oy = row % 3 - 1;
-    const int oz = row / 3 - 1;
-    std::uint32_t b[3];
-    bool again[3];
-    RAINFLOOD_UNROLL
-    for (int k = 0; k < 3; ++k) {
-      b[k] = hash_cell(cx + k - 1, cy + oy, cz + oz, g.table_mask);
-      again[k] = false;
-      RAINFLOOD_UNROLL
-      for (int q = 0; q < 3 * row; ++q) again[k] = again[k] || seen[q] == b[k];
-    }
-    seen[3 * row] = b[0];
-    seen[3 * row + 1] = b[1];
-    seen[3 * row + 2] = b[2];
-    if (row_in_tile && !again[0] && !again[1] && !again[2]) {
-      scan(g.bucket_offset[b[0]], g.bucket_offset[b[2] + 1]);
-      continue;
-    }
-    // Across a tile edge (or a bucket met before): bucket by bucket, each once.
-    RAINFLOOD_UNROLL
-    for (int k = 0; k < 3; ++k) {
-      bool dup = again[k];
-      for (int q = 0; q < k; ++q) dup = dup || b[q] == b[k];
-      if (!dup) scan(g.bucket_offset[b[k]], g.bucket_offset[b[k] + 1]);
-    }
-  }
+  });
 }
 
 /// The terrain the particles rest on: cell-centre elevations above the solver datum, nodata cells
@@ -288,16 +284,16 @@ RAINFLOOD_HD inline void acceleration(const ParticleView& v, const NeighbourGrid
   float nx = 0, ny = 0, nz = 0;     // colour-field gradient n
   float lap = 0;                    // colour-field laplacian
   for_each_neighbour(g, v, v.x[i], v.y[i], v.z[i], k.h2, [&](std::uint32_t j, float dx, float dy, float dz, float r2) {
-    const float inv_rho_j = v.inv_rho[j];
+    const float inv_rho_j = read_only(v.inv_rho + j);
     const float r = sqrtf(r2);
-    const float fp = -(pi_over_rho2 + v.p_rho2[j]) * spiky_grad_factor(k, r);
+    const float fp = -(pi_over_rho2 + read_only(v.p_rho2 + j)) * spiky_grad_factor(k, r);
     fpx += fp * dx;
     fpy += fp * dy;
     fpz += fp * dz;
     const float fv = inv_rho_j * visc_lap(k, r);
-    fvx += fv * (v.vx[j] - vxi);
-    fvy += fv * (v.vy[j] - vyi);
-    fvz += fv * (v.vz[j] - vzi);
+    fvx += fv * (read_only(v.vx + j) - vxi);
+    fvy += fv * (read_only(v.vy + j) - vyi);
+    fvz += fv * (read_only(v.vz + j) - vzi);
     if (prm.surface_tension) {
       const float gc = inv_rho_j * poly6_grad_factor(k, r2);
       nx += gc * dx;

@@ -219,7 +219,7 @@ private:
   void sort_by_bucket() {
     const auto n = static_cast<std::int64_t>(m_x.size());
     if (n == 0) return;
-    m_grid.build(m_x.data(), m_y.data(), m_z.data(), n, m_run.params.kernel.h);
+    m_grid.build(m_x.data(), m_y.data(), m_z.data(), n, m_run.params.kernel.h, m_run.neighbour_cells_per_h);
     const auto& order = m_grid.order();
     m_scratch.resize(static_cast<std::size_t>(n));
     for (auto* v : {&m_x, &m_y, &m_z, &m_vx, &m_vy, &m_vz}) {

@@ -10,10 +10,11 @@ std::uint32_t neighbour_table_size(std::int64_t n) {
   return size;
 }
 
-void NeighbourGrid::build(const float* x, const float* y, const float* z, std::int64_t n, float cell_size) {
+void NeighbourGrid::build(const float* x, const float* y, const float* z, std::int64_t n, float h, int cells_per_h) {
   const std::uint32_t table = neighbour_table_size(n);
   m_mask = table - 1;
-  m_inv_cell = 1.0f / cell_size;
+  m_reach = cells_per_h;
+  m_inv_cell = static_cast<float>(cells_per_h) / h;
   m_key.resize(static_cast<std::size_t>(n));
   const float inv = m_inv_cell;
   const std::uint32_t mask = m_mask;

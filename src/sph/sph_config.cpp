@@ -66,6 +66,7 @@ SphRun make_sph_run(const SphConfig& c) {
   require(c.cfl > 0 && c.cfl <= 1, "cfl", c.cfl, "0 < cfl <= 1");
   require(c.force_factor > 0 && c.force_factor <= 1, "force_factor", c.force_factor, "0 < f <= 1");
   require(c.runaway_speed_m_s >= 0, "runaway_speed_m_s", c.runaway_speed_m_s, ">= 0 m/s (0 = 2 c)");
+  require(c.neighbour_cells_per_h >= 1 && c.neighbour_cells_per_h <= 3, "neighbour_cells_per_h", c.neighbour_cells_per_h, "1, 2 or 3");
 
   SphRun run;
   // The volume of a particle is exact in counts; s is what that volume's cube root is in float.
@@ -74,6 +75,7 @@ SphRun make_sph_run(const SphConfig& c) {
   run.spacing_m = c.spacing_m;
   run.cfl = c.cfl;
   run.force_factor = c.force_factor;
+  run.neighbour_cells_per_h = c.neighbour_cells_per_h;
   const double h = c.support_factor * c.spacing_m;
   const double g = c.gravity_m_s2;
   run.sound_speed_m_s = c.sound_speed_m_s > 0

@@ -29,6 +29,7 @@ struct SphConfig {
   bool edges_open = true;              ///< domain edges: outflow (true) or walls
   bool nodata_open = true;             ///< nodata cells: outflow (true) or walls
   std::uint64_t seed = 1;              ///< birth positions (Philox)
+  int neighbour_cells_per_h = 1;       ///< neighbour-grid cells per h, 1..3: speed only (the sums' order, so rounding)
 };
 
 /// Derived constants of one run.
@@ -40,6 +41,7 @@ struct SphRun {
   physics::VolumeCount particle_volume = 0;  ///< s^3 in counts of 1e-12 m^3: the K of DESIGN.md §6
   double cfl = 0.4;
   double force_factor = 0.25;
+  int neighbour_cells_per_h = 1;   ///< the neighbour grid's cells are h / this wide
   double rest_lattice_sum = 1;     ///< sum_j s^3 W_ij on the rest lattice (the density normalisation)
   double rest_lattice_moment = 1;  ///< the spiky gradient's first moment on it (the pressure normalisation)
 };

@@ -35,10 +35,10 @@ Cloud random_cloud(int n, float extent, unsigned seed, bool clustered) {
   return c;
 }
 
-void check_against_brute_force(const Cloud& in, float h) {
+void check_against_brute_force(const Cloud& in, float h, int cells_per_h) {
   sph::NeighbourGrid grid;
   const auto n = static_cast<std::int64_t>(in.x.size());
-  grid.build(in.x.data(), in.y.data(), in.z.data(), n, h);
+  grid.build(in.x.data(), in.y.data(), in.z.data(), n, h, cells_per_h);
   const auto& order = grid.order();
   // Gather into the sorted order, as the solver does.
   Cloud s;
@@ -73,9 +73,20 @@ void check_against_brute_force(const Cloud& in, float h) {
 
 }  // namespace
 
-TEST(NeighbourGrid, MatchesBruteForceOnAUniformCloud) { check_against_brute_force(random_cloud(3000, 2.0f, 1, false), 0.1f); }
+// Cells of h, h/2 and h/3: rows of 3, 5 and 7 cells, split at tile edges (negative coordinates too).
+TEST(NeighbourGrid, MatchesBruteForceOnAUniformCloud) {
+  for (int reach = 1; reach <= 3; ++reach) {
+    SCOPED_TRACE(reach);
+    check_against_brute_force(random_cloud(3000, 2.0f, 1, false), 0.1f, reach);
+  }
+}
 
-TEST(NeighbourGrid, MatchesBruteForceOnAClusteredCloud) { check_against_brute_force(random_cloud(4000, 3.0f, 2, true), 0.08f); }
+TEST(NeighbourGrid, MatchesBruteForceOnAClusteredCloud) {
+  for (int reach = 1; reach <= 3; ++reach) {
+    SCOPED_TRACE(reach);
+    check_against_brute_force(random_cloud(4000, 3.0f, 2, true), 0.08f, reach);
+  }
+}
 
 TEST(NeighbourGrid, SortIsStableAndDeterministic) {
   const Cloud c = random_cloud(5000, 1.0f, 3, true);
