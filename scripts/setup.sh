@@ -28,7 +28,7 @@ else
 fi
 
 extra=()
-[[ "${CI:-}" == "true" ]] && extra+=(-DRAINFLOOD_WARNINGS_AS_ERRORS=ON)
+[[ "${CI:-}" == "true" ]] && extra+=(-DRAINFLOOD_WARNINGS_AS_ERRORS=ON -DRAINFLOOD_WITH_VIEWER=ON)
 cmake -S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release "${extra[@]}" ${RAINFLOOD_CMAKE_ARGS:-}
 cmake --build "$build_dir" -j "$(nproc)"
 echo "setup: built $build_dir/rainflood"

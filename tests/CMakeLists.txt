@@ -46,7 +46,7 @@ if(RAINFLOOD_WITH_GIS)
     LIBS rainflood_gis GDAL::GDAL PkgConfig::NETCDF nlohmann_json::nlohmann_json)
   # The rain-on-DEM validation runs 20 min of a storm: 514 s alone on 2 cores, more under ctest -j.
   rainflood_test(cli_tests SOURCES cli/bad_input_test.cpp cli/cli_test.cpp cli/run_test.cpp
-    validation/rain_on_dem_test.cpp validation/fill_spill.cpp
+    validation/rain_on_dem_test.cpp validation/fill_spill.cpp $<$<BOOL:${RAINFLOOD_HAS_VIEWER}>:cli/render_cli_test.cpp>
     LIBS rainflood_gis GDAL::GDAL nlohmann_json::nlohmann_json TIMEOUT 1500)
   foreach(t cli_tests gis_tests)
     add_dependencies(${t} rainflood)
@@ -69,3 +69,8 @@ foreach(case lake_at_rest dam_break_dry dam_break_wet)
                    bash ${CMAKE_CURRENT_SOURCE_DIR}/validation/run_case.sh ${case} ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/validation)
   set_tests_properties(Validation.${case} PROPERTIES TIMEOUT 900)
 endforeach()
+
+# The preview: the PRT engine on any machine, headless frames through EGL (Mesa's llvmpipe in CI).
+if(RAINFLOOD_HAS_VIEWER)
+  rainflood_test(viewer_tests SOURCES viewer/prt_test.cpp viewer/render_test.cpp LIBS rainflood_gl)
+endif()

@@ -15,4 +15,12 @@ target_include_directories(rainflood PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT
 target_link_libraries(rainflood PRIVATE rainflood_gis rainflood_backends CLI11::CLI11 fmt::fmt
                       nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus rainflood_warnings)
 set_target_properties(rainflood PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+# The preview's subcommands (viewer/app) when the viewer is built; else they say it was not.
+if(RAINFLOOD_HAS_VIEWER)
+  target_sources(rainflood PRIVATE ${PROJECT_SOURCE_DIR}/viewer/app/frame_builder.cpp ${PROJECT_SOURCE_DIR}/viewer/app/view_session.cpp
+                 ${PROJECT_SOURCE_DIR}/viewer/app/render_command.cpp ${PROJECT_SOURCE_DIR}/viewer/app/preview_command.cpp)
+  target_link_libraries(rainflood PRIVATE rainflood_gl)
+else()
+  target_sources(rainflood PRIVATE no_viewer.cpp)
+endif()
 install(TARGETS rainflood)

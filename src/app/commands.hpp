@@ -54,4 +54,30 @@ struct RunArgs {
 /// `rainflood run`: the whole pipeline, DEM to flood maps (issue 5).
 int run_flood(const RunArgs& args, const std::string& command_line);
 
+/// `rainflood preview` (a window) and `rainflood render` (headless PNG frames), issue 7: the run of a
+/// scenario, drawn as it goes. Built with the viewer (viewer/); without it both say so and stop.
+struct ViewArgs {
+  RunArgs run;                       ///< the scenario and --set, as for `run`
+  int frames = 120;                  ///< render: frames to write
+  int every = 5;                     ///< coupled steps between frames
+  std::string out_dir = "rainflood_frames";
+  int width = 1280;
+  int height = 720;
+  std::string environment;           ///< equirectangular PNG; empty = the built-in sky
+  bool particles = false;            ///< SPH particles instead of the carpet water
+  bool no_rain = false;
+  bool no_splashes = false;
+  bool no_overlay = false;
+  bool video = false;                ///< render: assemble the frames with ffmpeg
+  std::string screenshot;            ///< preview: the last frame's window contents as PNG
+  double exaggeration = 1.0;         ///< vertical
+  double drop_scale = 40.0;          ///< drawn streak width / drop diameter
+  double azimuth_deg = -60.0;
+  double elevation_deg = 35.0;
+  double distance_m = 0.0;           ///< 0 = frame the whole DEM
+};
+
+int run_render(const ViewArgs& args, const std::string& command_line);
+int run_preview(const ViewArgs& args);
+
 }  // namespace rainflood::app

@@ -103,6 +103,40 @@ int main(int argc, char** argv) {
   run->footer(keys + "Ranges and details: rainflood scenario-doc (docs/scenario.md).");
   auto* doc = cli.add_subcommand("scenario-doc", "print the scenario parameter reference (docs/scenario.md)");
 
+  // The preview (viewer/, issue 7): the same run, drawn.
+  app::ViewArgs render_args, preview_args;
+  preview_args.frames = 0;
+  auto add_view_options = [](CLI::App* cmd, app::ViewArgs& v, bool headless) {
+    cmd->add_option("scenario", v.run.scenario_file, "scenario TOML file, as for run")->required();
+    cmd->add_option("--set", v.run.set, "section.key=value for any scenario parameter (repeatable)");
+    cmd->add_option("--every", v.every, "coupled steps between frames")->capture_default_str();
+    cmd->add_option("--frames", v.frames, headless ? "frames to write" : "stop after this many frames (0 = until the window closes)")
+        ->capture_default_str();
+    cmd->add_option("--width", v.width, "image width [pixels]")->capture_default_str();
+    cmd->add_option("--height", v.height, "image height [pixels]")->capture_default_str();
+    cmd->add_option("--environment", v.environment, "equirectangular PNG environment map (default: a built-in overcast sky)");
+    cmd->add_flag("--particles", v.particles, "draw the SPH particles instead of the carpet water");
+    cmd->add_flag("--no-rain", v.no_rain, "do not draw the rain streaks");
+    cmd->add_flag("--no-splashes", v.no_splashes, "do not draw the splashes");
+    cmd->add_flag("--no-overlay", v.no_overlay, "no FPS and stage times in the corner");
+    cmd->add_option("--exaggeration", v.exaggeration, "vertical exaggeration")->capture_default_str();
+    cmd->add_option("--drop-scale", v.drop_scale, "drawn streak width / drop diameter (drops are far below a pixel)")->capture_default_str();
+    cmd->add_option("--azimuth", v.azimuth_deg, "camera azimuth, degrees counter-clockwise from east")->capture_default_str();
+    cmd->add_option("--elevation", v.elevation_deg, "camera elevation above the horizon [degrees]")->capture_default_str();
+    cmd->add_option("--distance", v.distance_m, "camera distance from the DEM's centre [m] (0 = frame the DEM)")->capture_default_str();
+    if (!headless) cmd->add_option("--screenshot", v.screenshot, "write the window's last frame to this PNG (with --frames)");
+    if (headless) {
+      cmd->add_option("--out", v.out_dir, "folder for frame_00000.png ...")->capture_default_str();
+      cmd->add_flag("--video", v.video, "also assemble preview.mp4 with ffmpeg (it must be installed)");
+    }
+  };
+  auto* render = cli.add_subcommand("render", "headless PNG frames of a run (EGL: the GPU's, or Mesa's software renderer)");
+  add_view_options(render, render_args, true);
+  auto* preview = cli.add_subcommand("preview", "a window that simulates and draws the run live");
+  add_view_options(preview, preview_args, false);
+  preview->footer("Controls: left mouse drag or arrow keys orbit; mouse wheel or +/- zoom; P SPH particles / carpet water;\n"
+                  "R rain; S splashes; O overlay; Space pause; Esc or Q quit.");
+
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -119,6 +153,8 @@ int main(int argc, char** argv) {
       std::cout << scenario::markdown_reference();
       return 0;
     }
+    if (*render) return app::run_render(render_args, command_line);
+    if (*preview) return app::run_preview(preview_args);
     if (*run) {
       for (std::size_t k = 0; k < short_flags.size(); ++k)
         if (short_options[k]->count()) run_args.flags.emplace_back(short_flags[k].second, short_values[k]);

@@ -14,6 +14,7 @@
 #include "app/commands.hpp"
 #include "app/dem_loading.hpp"
 #include "app/progress.hpp"
+#include "app/run_setup.hpp"
 #include "app/scenario_file.hpp"
 #include "app/signals.hpp"
 #include "backends/backend.hpp"
@@ -146,14 +147,14 @@ void write_text(const fs::path& path, const std::string& text) {
 
 }  // namespace
 
-int run_flood(const RunArgs& args, const std::string& command_line) {
-  const scenario::Scenario sc = build_scenario(args);
-  const bool resuming = !args.resume_dir.empty();
+RunSetup set_up_run(const RunArgs& args) {
+  RunSetup setup;
+  setup.scenario = build_scenario(args);
+  const scenario::Scenario& sc = setup.scenario;
   const backends::Backend backend = backends::parse_backend(sc.backend, "run.backend");
   DemArgs dem_args{sc.dem, sc.crs, sc.memory_limit_gib > 0 ? std::optional<double>(sc.memory_limit_gib) : std::nullopt};
-  const gis::Dem dem = load_dem(dem_args);
-  const terrain::Terrain& terrain = dem.terrain;
-  const fs::path out(sc.out);
+  setup.dem = std::make_unique<gis::Dem>(load_dem(dem_args));
+  const terrain::Terrain& terrain = setup.dem->terrain;
 
   // Rain.
   const rain::RainArea area = rain_area_of(sc.area_mask, terrain);
@@ -171,7 +172,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   rc.birth_height_m = sc.birth_height_m;
   rc.site_spacing_m = sc.site_spacing_m;
   rc.seed = static_cast<std::uint64_t>(sc.seed);
-  std::string rain_backend;
+  std::string& rain_backend = setup.rain_backend;
   rain::RainSetup rain_setup = rain::make_rain_setup(terrain, rc, area);
   const double rain_area_m2 = rain_setup.rain_area_m2();
   auto rain_model = backends::make_rain_model(backend, std::move(rain_setup), std::move(storm), terrain::dry_surface(terrain),
@@ -180,7 +181,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   const double budget = sc.memory_limit_gib > 0 ? sc.memory_limit_gib * 1073741824.0
                                                 : 0.8 * static_cast<double>(terrain::available_memory_bytes());
   const sph::SphConfig sph_cfg = sph_config_of(sc, terrain, budget > 0 ? budget : 8e9);
-  std::string sph_backend;
+  std::string& sph_backend = setup.sph_backend;
   auto solver = backends::make_sph_solver(backend, terrain, sph_cfg, sph_backend);
   const sph::SphRun& sph_run = solver->run();
   std::vector<sph::InflowSource> inflow_sources = inflows_of(sc, terrain);
@@ -206,18 +207,17 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   }
   carpet::CarpetConfig carpet_cfg;
   carpet_cfg.cells_per_dem_cell = static_cast<int>(sc.carpet_cells_per_dem_cell);
-  const std::unique_ptr<carpet::Carpet> carpet_model = backends::make_carpet(backend, terrain, carpet_cfg, sph_run.spacing_m);
-  carpet::Carpet& carpet = *carpet_model;
-  pipeline::Coupling run(terrain, std::move(rain_model), std::move(solver),
-                         sph::InflowSet(std::move(inflow_sources), sph_run.particle_volume), static_cast<std::uint64_t>(sc.seed));
+  setup.carpet = backends::make_carpet(backend, terrain, carpet_cfg, sph_run.spacing_m);
+  carpet::Carpet& carpet = *setup.carpet;
+  setup.coupling = std::make_unique<pipeline::Coupling>(terrain, std::move(rain_model), std::move(solver),
+                                                        sph::InflowSet(std::move(inflow_sources), sph_run.particle_volume),
+                                                        static_cast<std::uint64_t>(sc.seed));
+  pipeline::Coupling& run = *setup.coupling;
   run.set_carpet(&carpet);
   run.set_hand_off(backends::make_hand_off(terrain, run.rain(), run.sph(), &carpet));
-  products::FloodMaps maps(terrain, sc.arrival_threshold_m);
-
-  ensure_output_dir(out);
   if (storm_depth_m > 0) {
     const double storm_depth = storm_depth_m;
-    const double particle_depth = physics::to_m3(sph_run.particle_volume) / (terrain.dx * terrain.dy);
+    const double particle_depth = physics::to_m3(run.sph().run().particle_volume) / (terrain.dx * terrain.dy);
     if (storm_depth < particle_depth)
       std::cerr << fmt::format("rainflood: warning: the storm's {:.1f} mm make less than one particle per DEM cell (one particle = "
                                "{:.1f} mm over a cell); water collects only where rain runs together. A smaller sph.spacing_m "
@@ -228,8 +228,26 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
             << carpet.backend_name() << "; hand-off on the " << run.hand_off().where() << "\n";
   std::cerr << fmt::format("rainflood: particle spacing s = {:.3f} m (V = {:.4g} m3), h = {:.3f} m, c = {:.1f} m/s, "
                            "carpet {} x {} cells of {:.3f} m\n",
-                           sph_run.spacing_m, physics::to_m3(sph_run.particle_volume), sph_run.params.kernel.h,
-                           sph_run.sound_speed_m_s, carpet.nx(), carpet.ny(), carpet.cell_dx());
+                           run.sph().run().spacing_m, physics::to_m3(run.sph().run().particle_volume), run.sph().run().params.kernel.h,
+                           run.sph().run().sound_speed_m_s, carpet.nx(), carpet.ny(), carpet.cell_dx());
+
+  return setup;
+}
+
+int run_flood(const RunArgs& args, const std::string& command_line) {
+  const bool resuming = !args.resume_dir.empty();
+  RunSetup setup = set_up_run(args);
+  const scenario::Scenario& sc = setup.scenario;
+  const gis::Dem& dem = *setup.dem;
+  const terrain::Terrain& terrain = dem.terrain;
+  const fs::path out(sc.out);
+  carpet::Carpet& carpet = *setup.carpet;
+  pipeline::Coupling& run = *setup.coupling;
+  const sph::SphRun& sph_run = run.sph().run();
+  const std::string& rain_backend = setup.rain_backend;
+  const std::string& sph_backend = setup.sph_backend;
+  products::FloodMaps maps(terrain, sc.arrival_threshold_m);
+  ensure_output_dir(out);
 
   // Outputs: flood.nc on the input's own grid; the scenario as run.
   const std::string history = gis::provenance_line(command_line);

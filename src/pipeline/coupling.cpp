@@ -1,5 +1,6 @@
 #include "pipeline/coupling.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -37,9 +38,14 @@ void Coupling::set_carpet(carpet::Carpet* carpet) {
 }
 
 CoupledStep Coupling::step(double dt) {
-  if (m_rain) m_rain->step(dt);
+  const auto t0 = std::chrono::steady_clock::now();
+  if (m_rain) {
+    m_rain->step(dt);
+    if (m_time_stages) m_rain->synchronize();
+  }
   m_time += dt;
   m_last = CoupledStep{};
+  if (m_time_stages) m_last.seconds.rain = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double lag = m_time - m_sph->time();
   // Step the SPH now if waiting one more rain step would exceed its stable step (DESIGN.md §1).
   if (lag + dt > m_sph->stable_dt()) catch_up();
@@ -56,6 +62,7 @@ CoupledStep Coupling::step(double dt) {
 }
 
 void Coupling::catch_up() {
+  const auto t0 = std::chrono::steady_clock::now();
   const sph::SphRun& run = m_sph->run();
   ++m_births_step;
   m_last.births = m_hand_off->rain_births(m_seed, m_births_step);
@@ -81,7 +88,14 @@ void Coupling::catch_up() {
   m_last.sph_substeps = n;
   m_last.sph_dt = sub;
   m_particles.invalidate();
+  const auto t1 = std::chrono::steady_clock::now();
   m_hand_off->surface_to_rain(lag, m_particles);
+  if (m_time_stages) {
+    if (m_rain) m_rain->synchronize();
+    const auto t2 = std::chrono::steady_clock::now();
+    m_last.seconds.sph = std::chrono::duration<double>(t1 - t0).count();
+    m_last.seconds.carpet = std::chrono::duration<double>(t2 - t1).count();
+  }
 }
 
 void Coupling::restore_state(const State& s) {

@@ -30,12 +30,21 @@ struct WaterBalance {
   [[nodiscard]] bool closes() const;
 };
 
+/// Wall time of one coupled step's stages [s] (paper Table I's columns). The rain's collision test is
+/// part of its step (one kernel), so rain and collision are one figure.
+struct StageSeconds {
+  double rain = 0;    ///< drops falling and colliding with the surface
+  double sph = 0;     ///< births and the SPH sub-steps
+  double carpet = 0;  ///< the carpet's update and the surface handed back to the rain
+};
+
 /// What one coupled step did.
 struct CoupledStep {
   int sph_substeps = 0;   ///< 0 when the SPH waits for a later rain step (paper: every m steps)
   double sph_dt = 0;      ///< [s] of each sub-step
   std::int64_t births = 0;
   int retries = 0;
+  StageSeconds seconds;  ///< measured only after set_stage_timing(true)
 };
 
 class Coupling {
@@ -58,6 +67,9 @@ public:
   /// Replaces the hand-off (e.g. the device-resident one of a GPU run, from backends::make_hand_off).
   void set_hand_off(std::unique_ptr<HandOff> hand_off) { m_hand_off = std::move(hand_off); }
   [[nodiscard]] const HandOff& hand_off() const { return *m_hand_off; }
+  /// Times each stage of every step, waiting for the rain's device work to end inside its own stage
+  /// (a little slower on the GPU; for the preview's overlay and benchmarks).
+  void set_stage_timing(bool on) { m_time_stages = on; }
   /// The solver's particles, copied to the host at most once per SPH catch-up (a device download on
   /// the GPU, only when a product asks).
   [[nodiscard]] const sph::ParticleBatch& particles() { return m_particles.get(); }
@@ -94,6 +106,7 @@ private:
   std::uint32_t m_births_step = 0;
   std::int64_t m_born = 0;
   CoupledStep m_last;
+  bool m_time_stages = false;
 };
 
 }  // namespace rainflood::pipeline

@@ -1,0 +1,90 @@
+// `rainflood render` end to end on the sample valley: headless PNG frames (Mesa's llvmpipe in CI),
+// read back with GDAL; bad input gets one line and a non-zero exit.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <vector>
+
+#include "gis/gis_test_util.hpp"
+
+using namespace rainflood;
+using test_support::TempDir;
+
+namespace {
+const std::string k_exe = RAINFLOOD_EXE;
+const std::filesystem::path k_demo = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "demo.toml";
+const std::filesystem::path k_sample = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "valley_utm33n_8m_small.tif";
+
+std::string render_command(const TempDir& out, const std::string& extra) {
+  return k_exe + " render " + test_support::quoted(k_demo) + " --set dem.path=" + test_support::quoted(k_sample) +
+         " --out " + test_support::quoted(out.path()) + " " + extra;
+}
+
+std::vector<std::uint8_t> read_rgb(const std::filesystem::path& png, int& w, int& h) {
+  const auto ds = test_support::gdal_open(png);
+  if (!ds) return {};
+  w = ds->GetRasterXSize();
+  h = ds->GetRasterYSize();
+  std::vector<std::uint8_t> px(static_cast<std::size_t>(w) * h * 3);
+  int bands[] = {1, 2, 3};
+  if (ds->RasterIO(GF_Read, 0, 0, w, h, px.data(), w, h, GDT_Byte, 3, bands, 3, 3 * w, 1, nullptr) != CE_None) return {};
+  return px;
+}
+}  // namespace
+
+TEST(Render, WritesHeadlessFramesThatGdalReads) {
+  TempDir out("render");
+  const auto r = test_support::run_command(render_command(out, "--frames 3 --every 40 --width 320 --height 180"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("headless rendering on"), std::string::npos) << r.output;
+  std::vector<std::vector<std::uint8_t>> frames;
+  for (int f = 0; f < 3; ++f) {
+    const auto png = out / ("frame_0000" + std::to_string(f) + ".png");
+    int w = 0, h = 0;
+    frames.push_back(read_rgb(png, w, h));
+    ASSERT_FALSE(frames.back().empty()) << png;
+    EXPECT_EQ(w, 320);
+    EXPECT_EQ(h, 180);
+    EXPECT_EQ(test_support::gdal_open(png)->GetRasterCount(), 4) << "RGBA";
+  }
+  for (const auto& e : std::filesystem::directory_iterator(out.path())) EXPECT_EQ(e.path().string().find(".part"), std::string::npos);
+  // The terrain fills the middle of the picture, and the rain moves between frames.
+  const auto& last = frames.back();
+  const std::size_t centre = (90 * 320 + 160) * 3;
+  EXPECT_NE(last[centre] + last[centre + 1] + last[centre + 2], 0);
+  EXPECT_FALSE(std::equal(frames[1].begin(), frames[1].end(), frames[2].begin())) << "frames 1 and 2 are the same picture";
+}
+
+TEST(Render, BadInputGetsOneLine) {
+  TempDir out("render-bad");
+  for (const std::string& bad : {std::string("--frames 0"), std::string("--width 4"), std::string("--environment /no/such/sky.png"),
+                                 std::string("--elevation 95")}) {
+    SCOPED_TRACE(bad);
+    const auto r = test_support::run_command(render_command(out, bad));
+    EXPECT_NE(r.exit_code, 0);
+    const std::string key = bad.substr(0, bad.find(' '));
+    EXPECT_NE(r.output.find(key == "--environment" ? "/no/such/sky.png" : key), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << "one line: " << r.output;
+  }
+}
+
+TEST(Preview, TheWindowDrawsTheRunUnderXvfb) {
+  if (test_support::run_command("command -v xvfb-run").exit_code != 0) GTEST_SKIP() << "xvfb-run is not installed (package xvfb)";
+  TempDir out("preview");
+  const auto shot = out / "window.png";
+  const auto r = test_support::run_command("xvfb-run -a -s '-screen 0 800x600x24' " + k_exe + " preview " + test_support::quoted(k_demo) +
+                                           " --set dem.path=" + test_support::quoted(k_sample) +
+                                           " --frames 4 --every 5 --width 400 --height 300 --screenshot " + test_support::quoted(shot));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("preview: 4 frames"), std::string::npos) << r.output;
+  int w = 0, h = 0;
+  const auto px = read_rgb(shot, w, h);
+  ASSERT_FALSE(px.empty());
+  EXPECT_EQ(w, 400);
+  EXPECT_EQ(h, 300);
+  // The terrain in the middle is not the sky in the top-left corner.
+  const std::size_t centre = (150 * 400 + 200) * 3, corner = (5 * 400 + 395) * 3;
+  int diff = 0;
+  for (int c = 0; c < 3; ++c) diff += std::abs(px[centre + c] - px[corner + c]);
+  EXPECT_GT(diff, 20);
+}

@@ -1,0 +1,157 @@
+// Headless frames through EGL (Mesa's llvmpipe on a machine without a GPU): the water is drawn where
+// the carpet is wet and nowhere else, and the rain's colour follows the environment map as the PRT
+// predicts.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "viewer/gl/gl_context.hpp"
+#include "viewer/gl/scene_renderer.hpp"
+
+using namespace rainflood;
+using namespace rainflood::viewer;
+
+namespace {
+
+terrain::Terrain plane(int n, double cell) {
+  terrain::Terrain t;
+  t.elevation = core::Grid<float>(n, n, 0.0f);
+  t.valid = core::Grid<std::uint8_t>(n, n, 1);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) t.elevation.at(i, j) = 100.0f + 0.02f * static_cast<float>(i + j);  // a gentle slope
+  t.dx = t.dy = cell;
+  t.grid.nx = n;
+  t.grid.ny = n;
+  return t;
+}
+
+std::vector<std::uint8_t> render(SceneRenderer& r, const FrameData& f, const OrbitCamera& cam, int w, int h) {
+  OffscreenTarget target(w, h);
+  target.bind();
+  r.draw(f, cam, w, h);
+  return target.read_rgba();
+}
+
+bool differs(const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b, std::size_t px) {
+  int d = 0;
+  for (int c = 0; c < 3; ++c) d += std::abs(static_cast<int>(a[4 * px + c]) - static_cast<int>(b[4 * px + c]));
+  return d > 6;
+}
+
+class Headless : public ::testing::Test {
+protected:
+  void SetUp() override {
+    try {
+      context = make_headless_context();
+    } catch (const std::exception& e) {
+      GTEST_SKIP() << "no headless OpenGL here: " << e.what();
+    }
+  }
+  std::unique_ptr<GlContext> context;
+};
+
+}  // namespace
+
+TEST_F(Headless, WaterIsDrawnWhereTheCarpetIsWetAndNowhereElse) {
+  const int n = 40;
+  const terrain::Terrain t = plane(n, 1.0);
+  SceneRenderer r(t, default_environment(), {});
+  OrbitCamera top;
+  top.target = Eigen::Vector3d(20, 20, 0);
+  top.fov_deg = 0;  // orthographic, straight down
+  top.distance = 20;  // half the image height [m]: the whole 40 m domain
+  // Wet in the west half (columns < 20), dry in the east half.
+  core::Grid<float> depth(n, n, 0.0f);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < 20; ++i) depth.at(i, j) = 0.3f;
+  const int w = 200, h = 200;
+  FrameData dry;
+  FrameData wet;
+  wet.depth = &depth;
+  const auto a = render(r, dry, top, w, h);
+  const auto b = render(r, wet, top, w, h);
+  std::size_t wet_px = 0, wet_changed = 0, dry_px = 0, dry_changed = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const double east = (x + 0.5) / w * 40.0;  // [m]
+      const double south = (y + 0.5) / h * 40.0;
+      const std::size_t p = static_cast<std::size_t>(y) * w + x;
+      if (south < 0.5 || south > 39.5) continue;  // the mesh spans the cell centres only
+      if (east > 0.5 && east < 18.5) {
+        ++wet_px;
+        wet_changed += differs(a, b, p);
+      } else if (east > 21.5) {  // beyond the shore's one-cell blend
+        ++dry_px;
+        dry_changed += differs(a, b, p);
+      }
+    }
+  EXPECT_GT(static_cast<double>(wet_changed) / static_cast<double>(wet_px), 0.99) << "water pixels where the carpet is wet";
+  EXPECT_EQ(dry_changed, 0u) << "no water pixels where it is dry";
+  // Deeper water is darker (the depth tint) under a bright sky.
+  for (auto& d : depth.data) d = d > 0 ? 2.0f : 0.0f;
+  const auto deep = render(r, wet, top, w, h);
+  double shallow_sum = 0, deep_sum = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w / 4; ++x) {
+      const std::size_t p = static_cast<std::size_t>(y) * w + x;
+      shallow_sum += b[4 * p] + b[4 * p + 1] + b[4 * p + 2];
+      deep_sum += deep[4 * p] + deep[4 * p + 1] + deep[4 * p + 2];
+    }
+  EXPECT_LT(deep_sum, 0.9 * shallow_sum);
+}
+
+TEST_F(Headless, RainColourFollowsTheEnvironmentAsThePrtPredicts) {
+  const terrain::Terrain t = plane(8, 1.0);
+  RenderOptions opt;
+  opt.sky = false;  // black behind the drops: a pixel is alpha x the drop's radiance
+  opt.drop_scale = 100;
+  SceneRenderer r(t, default_environment(), opt);
+  // Looking north, away from the terrain, at a sheet of falling drops.
+  OrbitCamera cam;
+  cam.target = Eigen::Vector3d(4, -200, 5);
+  cam.distance = 30;
+  cam.azimuth_deg = -90;  // the camera south of the target
+  cam.elevation_deg = 2;
+  cam.fov_deg = 10;
+  std::vector<float> xyz, vel;
+  for (int k = 0; k < 400; ++k) {
+    xyz.insert(xyz.end(), {4.0f - 2.0f + 0.2f * static_cast<float>(k % 20), -200.0f, 5.0f - 2.0f + 0.2f * static_cast<float>(k / 20)});
+    vel.insert(vel.end(), {0.0f, 0.0f, -7.0f});
+  }
+  FrameData f;
+  f.drop_xyz = &xyz;
+  f.drop_velocity = &vel;
+  const Eigen::Vector3d view = (cam.target - cam.eye()).normalized();
+  auto upper_lower = [](Eigen::Vector3d up, Eigen::Vector3d low) {
+    EnvironmentMap m = uniform_environment(up, 64, 32);
+    for (int v = 16; v < 32; ++v)
+      for (int u = 0; u < 64; ++u)
+        for (int c = 0; c < 3; ++c) m.rgb[3 * (static_cast<std::size_t>(v) * 64 + u) + c] = static_cast<float>(low(c));
+    return m;
+  };
+  const EnvironmentMap blue = upper_lower({0.15, 0.35, 1.0}, {0.3, 0.3, 0.3});
+  const EnvironmentMap red = upper_lower({1.0, 0.35, 0.15}, {0.3, 0.3, 0.3});
+  double measured_ratio[2], predicted_ratio[2];
+  int k = 0;
+  for (const EnvironmentMap* env : {&blue, &red}) {
+    r.set_environment(*env);
+    const auto px = render(r, f, cam, 160, 120);
+    double sum[3] = {0, 0, 0};
+    std::size_t lit = 0;
+    for (std::size_t p = 0; p < px.size() / 4; ++p) {
+      if (px[4 * p] + px[4 * p + 1] + px[4 * p + 2] == 0) continue;
+      ++lit;
+      for (int c = 0; c < 3; ++c) sum[c] += px[4 * p + c];
+    }
+    ASSERT_GT(lit, 500u) << "the rain must cover pixels";
+    // The PRT: the RTF turned to the view direction, dotted with the map's coefficients.
+    const ShVector transfer = sh_rotate_zonal(r.drop_transfer().zonal(), view);
+    const Eigen::Vector3d radiance = r.environment_sh().transpose() * transfer;
+    measured_ratio[k] = sum[0] / sum[2];
+    predicted_ratio[k] = std::pow(radiance(0) / radiance(2), 1 / 2.2);  // written with gamma 2.2
+    EXPECT_NEAR(measured_ratio[k], predicted_ratio[k], 0.05 * predicted_ratio[k]) << (k ? "red" : "blue") << " sky";
+    ++k;
+  }
+  EXPECT_GT(measured_ratio[1], 1.5 * measured_ratio[0]) << "a red sky makes redder rain";
+}

@@ -1,0 +1,68 @@
+#include "viewer/app/view_session.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "viewer/gl/gl.hpp"
+#include "viewer/shading/environment.hpp"
+
+namespace rainflood::viewer {
+
+ViewSession::ViewSession(const app::ViewArgs& a) : m_setup(app::set_up_run(a.run)) {
+  RenderOptions opt;
+  opt.vertical_exaggeration = a.exaggeration;
+  opt.drop_scale = a.drop_scale;
+  opt.show_particles = a.particles;
+  opt.rain = !a.no_rain;
+  opt.splashes = !a.no_splashes;
+  const EnvironmentMap env = a.environment.empty() ? default_environment() : read_environment_png(a.environment);
+  const terrain::Terrain& t = m_setup.dem->terrain;
+  m_renderer = std::make_unique<SceneRenderer>(t, env, opt);
+  m_builder = std::make_unique<FrameBuilder>(t, *m_renderer, m_setup.scenario.drop_diameter_mm * 1e-3);
+  m_camera.target = m_renderer->centre();
+  m_camera.distance = a.distance_m > 0 ? a.distance_m : 2.2 * m_renderer->radius();
+  m_camera.azimuth_deg = a.azimuth_deg;
+  m_camera.elevation_deg = a.elevation_deg;
+  m_end = m_setup.scenario.end_hours * 3600.0;
+  show_overlay = !a.no_overlay;
+  m_setup.coupling->set_stage_timing(true);
+  m_last_frame = std::chrono::steady_clock::now();
+}
+
+bool ViewSession::advance(int steps) {
+  pipeline::Coupling& run = *m_setup.coupling;
+  for (int k = 0; k < steps; ++k) {
+    if (run.time() >= m_end - 1e-9) return false;
+    const double dt = run.rain()->max_step(std::min(m_setup.scenario.rain_dt_s, m_end - run.time()));
+    const pipeline::CoupledStep s = run.step(dt);
+    m_stages.rain += s.seconds.rain;
+    m_stages.sph += s.seconds.sph;
+    m_stages.carpet += s.seconds.carpet;
+  }
+  return run.time() < m_end - 1e-9;
+}
+
+void ViewSession::draw(int frame, int width, int height) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool particles = m_renderer->options().show_particles;
+  m_builder->capture(*m_setup.coupling, *m_setup.carpet, particles, frame);
+  const auto t1 = std::chrono::steady_clock::now();
+  m_splash_s = std::chrono::duration<double>(t1 - t0).count();
+  const double since = std::chrono::duration<double>(t1 - m_last_frame).count();
+  m_fps = since > 0 ? 1.0 / since : 0.0;
+  m_last_frame = t1;
+  std::string overlay;
+  if (show_overlay)
+    overlay = fmt::format("FPS {:.1f}  t = {:.1f} s\nSPH particles {}  drops {}  splashes {}\n"
+                          "rain+CD {:.1f} ms  SPH {:.1f} ms  carpet {:.1f} ms\nsplashes+read {:.1f} ms  draw {:.1f} ms",
+                          m_fps, m_setup.coupling->time(), m_setup.coupling->sph().particle_count(), m_builder->drop_count(),
+                          m_builder->live_splashes(), 1e3 * m_stages.rain, 1e3 * m_stages.sph, 1e3 * m_stages.carpet,
+                          1e3 * m_splash_s, 1e3 * m_draw_s);
+  m_renderer->draw(m_builder->frame_data(overlay), m_camera, width, height);
+  glFinish();
+  m_draw_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  m_stages = {};
+}
+
+}  // namespace rainflood::viewer

@@ -1,0 +1,43 @@
+#pragma once
+// What `preview` and `render` share: the run of the scenario, the renderer and the frame builder,
+// stepped K coupled steps at a time and drawn with the overlay of paper Table I's stages.
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include "app/commands.hpp"
+#include "app/run_setup.hpp"
+#include "viewer/app/frame_builder.hpp"
+#include "viewer/gl/scene_renderer.hpp"
+
+namespace rainflood::viewer {
+
+class ViewSession {
+public:
+  /// Needs a current GL context.
+  explicit ViewSession(const app::ViewArgs& args);
+  /// Up to `steps` coupled steps (fewer at the scenario's end); false when the run has ended.
+  bool advance(int steps);
+  /// Reads the state for frame number `frame` and draws it into the bound framebuffer.
+  void draw(int frame, int width, int height);
+  [[nodiscard]] double time() const { return m_setup.coupling->time(); }
+  [[nodiscard]] double end_time() const { return m_end; }
+  [[nodiscard]] pipeline::Coupling& run() { return *m_setup.coupling; }
+  [[nodiscard]] SceneRenderer& renderer() { return *m_renderer; }
+  [[nodiscard]] OrbitCamera& camera() { return m_camera; }
+  [[nodiscard]] std::size_t drops() const { return m_builder->drop_count(); }
+  bool show_overlay = true;
+
+private:
+  app::RunSetup m_setup;
+  std::unique_ptr<SceneRenderer> m_renderer;
+  std::unique_ptr<FrameBuilder> m_builder;
+  OrbitCamera m_camera;
+  double m_end = 0;
+  pipeline::StageSeconds m_stages;  ///< summed since the last frame
+  double m_splash_s = 0, m_draw_s = 0;
+  std::chrono::steady_clock::time_point m_last_frame;
+  double m_fps = 0;
+};
+
+}  // namespace rainflood::viewer

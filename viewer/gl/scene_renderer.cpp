@@ -1,0 +1,683 @@
+#include "viewer/gl/scene_renderer.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "core/error.hpp"
+#include "viewer/gl/gl.hpp"
+#include "viewer/gl/overlay_font.hpp"
+#include "viewer/gl/png_writer.hpp"
+#include "viewer/shading/sprites.hpp"
+
+namespace rainflood::viewer {
+
+namespace {
+
+constexpr int k_max_mesh_side = 1024;  ///< terrain and water meshes are decimated to at most this many vertices a side
+
+// ---- Shaders (GLSL 3.30 core). Colours are linear; each shader writes gamma 2.2.
+constexpr const char* k_common = R"(#version 330 core
+const float PI = 3.14159265;
+uniform sampler2D env_map;
+vec3 env(vec3 d) {
+  float u = atan(d.y, d.x) / (2.0 * PI) + 0.5;
+  float v = acos(clamp(d.z, -1.0, 1.0)) / PI;
+  return texture(env_map, vec2(u, v)).rgb;
+}
+vec4 to_screen(vec3 c, float a) { return vec4(pow(max(c, vec3(0.0)), vec3(1.0 / 2.2)), a); }
+)";
+
+constexpr const char* k_sky_vs = R"(#version 330 core
+out vec2 ndc;
+void main() {
+  vec2 p = vec2((gl_VertexID << 1) & 2, gl_VertexID & 2) * 2.0 - 1.0;
+  ndc = p;
+  gl_Position = vec4(p, 0.9999, 1.0);
+})";
+constexpr const char* k_sky_fs = R"(
+in vec2 ndc;
+uniform mat4 inv_vp;
+out vec4 colour;
+void main() {
+  vec4 a = inv_vp * vec4(ndc, -1.0, 1.0), b = inv_vp * vec4(ndc, 1.0, 1.0);
+  vec3 d = normalize(b.xyz / b.w - a.xyz / a.w);
+  colour = to_screen(env(d), 1.0);
+})";
+
+// The terrain and the water: grid meshes of position, normal and one value (height 0..1, or depth [m]).
+constexpr const char* k_mesh_vs = R"(#version 330 core
+layout(location = 0) in vec3 pos;
+layout(location = 1) in vec3 normal;
+layout(location = 2) in float value;
+uniform mat4 vp;
+out vec3 wpos;
+out vec3 n;
+out float h;
+void main() { wpos = pos; n = normal; h = value; gl_Position = vp * vec4(pos, 1.0); })";
+constexpr const char* k_terrain_fs = R"(
+in vec3 n;
+in float h;
+out vec4 colour;
+vec3 ramp(float t) {
+  vec3 c0 = vec3(0.20, 0.36, 0.16), c1 = vec3(0.45, 0.52, 0.25), c2 = vec3(0.52, 0.42, 0.28), c3 = vec3(0.82, 0.80, 0.76);
+  if (t < 0.4) return mix(c0, c1, t / 0.4);
+  if (t < 0.75) return mix(c1, c2, (t - 0.4) / 0.35);
+  return mix(c2, c3, (t - 0.75) / 0.25);
+}
+void main() {
+  vec3 sun = normalize(vec3(-0.5, 0.5, 0.7071));  // hillshade: azimuth 315 deg, altitude 45 deg
+  float shade = 0.3 + 0.7 * max(dot(normalize(n), sun), 0.0);
+  colour = to_screen(ramp(clamp(h, 0.0, 1.0)) * shade, 1.0);
+})";
+
+constexpr const char* k_water_fs = R"(
+in vec3 wpos;
+in vec3 n;
+in float h;  // the depth [m]
+uniform vec3 eye;
+uniform float wet;
+out vec4 colour;
+void main() {
+  float d = h;
+  if (d < wet) discard;
+  vec3 nn = normalize(n);
+  vec3 v = normalize(wpos - eye);
+  float c = clamp(-dot(v, nn), 0.0, 1.0);
+  float fresnel = 0.02 + 0.98 * pow(1.0 - c, 5.0);           // Schlick, n = 1.333
+  vec3 reflected = env(reflect(v, nn));
+  // Below the surface: the bed's light comes through attenuated (Beer-Lambert over 0.4 m), and the
+  // water scatters up the light refracted in from the environment, tinted blue-green.
+  float transmitted = exp(-d / 0.4);
+  vec3 scattered = vec3(0.02, 0.09, 0.14) + 0.3 * env(refract(v, nn, 1.0 / 1.333)) * vec3(0.25, 0.55, 0.65);
+  vec3 src = fresnel * reflected + (1.0 - fresnel) * (1.0 - transmitted) * scattered;
+  // Premultiplied: the framebuffer (the bed) keeps (1 - fresnel) x transmitted of its light.
+  colour = vec4(pow(max(src, vec3(0.0)), vec3(1.0 / 2.2)), 1.0 - (1.0 - fresnel) * transmitted);
+})";
+
+constexpr const char* k_particle_vs = R"(#version 330 core
+layout(location = 0) in vec3 pos;
+uniform mat4 vp;
+uniform float size_scale;
+void main() { gl_Position = vp * vec4(pos, 1.0); gl_PointSize = max(2.0, size_scale / gl_Position.w); })";
+constexpr const char* k_particle_fs = R"(
+out vec4 colour;
+void main() {
+  vec2 p = gl_PointCoord * 2.0 - 1.0;
+  float r2 = dot(p, p);
+  if (r2 > 1.0) discard;
+  float shade = 0.35 + 0.65 * sqrt(1.0 - r2);
+  colour = to_screen(vec3(0.15, 0.35, 0.75) * shade, 1.0);
+})";
+
+constexpr const char* k_rain_vs = R"(#version 330 core
+layout(location = 0) in vec2 corner;     // x across -1..1, y along 0..1
+layout(location = 1) in vec3 drop_pos;   // per drop
+layout(location = 2) in vec3 drop_vel;
+uniform mat4 vp;
+uniform vec3 eye;
+uniform float exposure;
+uniform float width;
+out vec2 uv;
+out vec3 view_dir;
+out float opacity;
+void main() {
+  float speed = length(drop_vel);
+  vec3 axis = speed > 1e-4 ? drop_vel / speed : vec3(0.0, 0.0, -1.0);
+  float len = max(speed * exposure, width);
+  vec3 side = cross(axis, drop_pos - eye);
+  side = length(side) > 1e-8 ? normalize(side) : vec3(1.0, 0.0, 0.0);
+  vec3 p = drop_pos - axis * (corner.y * len) + side * (corner.x * 0.5 * width);
+  uv = vec2(corner.x * 0.5 + 0.5, corner.y);
+  view_dir = p - eye;
+  opacity = clamp(width / len, 0.15, 1.0);  // the drop covers a pixel for this share of the exposure
+  gl_Position = vp * vec4(p, 1.0);
+})";
+constexpr const char* k_rain_fs = R"(
+in vec2 uv;
+in vec3 view_dir;
+in float opacity;
+uniform sampler2D matte;
+uniform vec3 sh_env[16];
+uniform vec4 zonal;
+out vec4 colour;
+void main() {
+  vec3 d = normalize(view_dir);
+  float x = d.x, y = d.y, z = d.z, s = 1.0 / sqrt(PI);
+  float b[16] = float[16](
+    0.5 * s, 0.8660254 * s * y, 0.8660254 * s * z, 0.8660254 * s * x,
+    1.9364917 * s * x * y, 1.9364917 * s * y * z, 0.5590170 * s * (3.0 * z * z - 1.0), 1.9364917 * s * x * z,
+    0.9682458 * s * (x * x - y * y),
+    1.0458250 * s * y * (3.0 * x * x - y * y), 5.1234754 * s * x * y * z, 0.8100925 * s * y * (5.0 * z * z - 1.0),
+    0.6614378 * s * z * (5.0 * z * z - 3.0), 0.8100925 * s * x * (5.0 * z * z - 1.0), 2.5617377 * s * z * (x * x - y * y),
+    1.0458250 * s * x * (x * x - 3.0 * y * y));
+  // The RTF turned to the view direction: t_lm = sqrt(4 pi / (2 l + 1)) z_l y_lm(d).
+  float k[4] = float[4](3.5449077 * zonal.x, 2.0466534 * zonal.y, 1.5853309 * zonal.z, 1.3398491 * zonal.w);
+  vec3 radiance = vec3(0.0);
+  for (int i = 0; i < 16; ++i) {
+    int l = i < 1 ? 0 : (i < 4 ? 1 : (i < 9 ? 2 : 3));
+    radiance += sh_env[i] * (k[l] * b[i]);
+  }
+  float a = texture(matte, uv).r * opacity;
+  if (a < 0.004) discard;
+  colour = to_screen(radiance, a);
+})";
+
+constexpr const char* k_splash_vs = R"(#version 330 core
+layout(location = 0) in vec2 corner;        // x -1..1, y 0..1
+layout(location = 1) in vec3 splash_pos;
+layout(location = 2) in vec3 splash_normal;
+layout(location = 3) in vec2 splash_layer;  // category, frame
+uniform mat4 vp;
+uniform vec3 eye;
+uniform float size;
+out vec3 tex;
+void main() {
+  vec3 up = normalize(splash_normal);
+  vec3 side = cross(up, splash_pos - eye);
+  side = length(side) > 1e-8 ? normalize(side) : vec3(1.0, 0.0, 0.0);
+  vec3 p = splash_pos + side * (corner.x * size) + up * (corner.y * size);
+  tex = vec3(corner.x * 0.5 + 0.5, corner.y, splash_layer.x * 6.0 + splash_layer.y);
+  gl_Position = vp * vec4(p, 1.0);
+})";
+constexpr const char* k_splash_fs = R"(
+in vec3 tex;
+uniform sampler2DArray frames;
+uniform vec3 ambient;
+out vec4 colour;
+void main() {
+  float a = texture(frames, tex).a;
+  if (a < 0.02) discard;
+  colour = to_screen(mix(vec3(0.75, 0.88, 1.0), vec3(1.0), 0.5) * ambient, 0.8 * a);
+})";
+
+constexpr const char* k_overlay_vs = R"(#version 330 core
+uniform vec4 rect;  // x0, y0, x1, y1 in NDC
+out vec2 uv;
+void main() {
+  vec2 c = vec2(gl_VertexID & 1, (gl_VertexID >> 1) & 1);
+  uv = vec2(c.x, 1.0 - c.y);
+  gl_Position = vec4(mix(rect.xy, rect.zw, c), 0.0, 1.0);
+})";
+constexpr const char* k_overlay_fs = R"(#version 330 core
+in vec2 uv;
+uniform sampler2D text;
+out vec4 colour;
+void main() { colour = texture(text, uv); })";
+
+GLuint compile(GLenum type, const std::string& source, const char* name) {
+  const GLuint s = glCreateShader(type);
+  const char* src = source.c_str();
+  glShaderSource(s, 1, &src, nullptr);
+  glCompileShader(s);
+  GLint ok = 0;
+  glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[2048];
+    glGetShaderInfoLog(s, sizeof log, nullptr, log);
+    throw Error(std::string("viewer: shader ") + name + " does not compile: " + log);
+  }
+  return s;
+}
+
+GLuint program(const char* vs, const char* fs, const char* name, bool fs_common = true) {
+  const GLuint p = glCreateProgram();
+  const GLuint v = compile(GL_VERTEX_SHADER, vs, name);
+  const GLuint f = compile(GL_FRAGMENT_SHADER, fs_common ? std::string(k_common) + fs : std::string(fs), name);
+  glAttachShader(p, v);
+  glAttachShader(p, f);
+  glLinkProgram(p);
+  GLint ok = 0;
+  glGetProgramiv(p, GL_LINK_STATUS, &ok);
+  glDeleteShader(v);
+  glDeleteShader(f);
+  if (!ok) {
+    char log[2048];
+    glGetProgramInfoLog(p, sizeof log, nullptr, log);
+    throw Error(std::string("viewer: shader program ") + name + " does not link: " + log);
+  }
+  return p;
+}
+
+GLint at(GLuint p, const char* name) { return glGetUniformLocation(p, name); }
+
+}  // namespace
+
+struct SceneRenderer::Gl {
+  GLuint sky = 0, terrain = 0, water = 0, particles = 0, rain = 0, splash = 0, overlay = 0;
+  GLuint empty_vao = 0;
+  GLuint terrain_vao = 0, terrain_vbo = 0, mesh_ibo = 0;
+  GLsizei mesh_indices = 0;
+  GLuint water_vao = 0, water_vbo = 0;
+  bool water_ready = false;
+  GLuint particle_vao = 0, particle_vbo = 0;
+  GLuint quad_vbo = 0;
+  GLuint rain_vao = 0, rain_pos = 0, rain_vel = 0;
+  GLuint splash_vao = 0, splash_vbo = 0;
+  GLuint env_tex = 0, matte_tex = 0, splash_tex = 0, text_tex = 0;
+  int mesh_nx = 0, mesh_ny = 0;
+
+  ~Gl() {
+    for (GLuint p : {sky, terrain, water, particles, rain, splash, overlay}) glDeleteProgram(p);
+    GLuint vaos[] = {empty_vao, terrain_vao, water_vao, particle_vao, rain_vao, splash_vao};
+    glDeleteVertexArrays(6, vaos);
+    GLuint bufs[] = {terrain_vbo, mesh_ibo, water_vbo, particle_vbo, quad_vbo, rain_pos, rain_vel, splash_vbo};
+    glDeleteBuffers(8, bufs);
+    GLuint tex[] = {env_tex, matte_tex, splash_tex, text_tex};
+    glDeleteTextures(4, tex);
+  }
+};
+
+SceneRenderer::SceneRenderer(const terrain::Terrain& terrain, const EnvironmentMap& environment, const RenderOptions& options)
+    : m_terrain(terrain), m_options(options), m_gl(std::make_unique<Gl>()) {
+  Gl& g = *m_gl;
+  g.sky = program(k_sky_vs, k_sky_fs, "sky");
+  g.terrain = program(k_mesh_vs, k_terrain_fs, "terrain");
+  g.water = program(k_mesh_vs, k_water_fs, "water");
+  g.particles = program(k_particle_vs, k_particle_fs, "particles");
+  g.rain = program(k_rain_vs, k_rain_fs, "rain");
+  g.splash = program(k_splash_vs, k_splash_fs, "splash");
+  g.overlay = program(k_overlay_vs, k_overlay_fs, "overlay", false);
+  glGenVertexArrays(1, &g.empty_vao);
+
+  float lo = INFINITY;
+  for (std::size_t c = 0; c < terrain.elevation.data.size(); ++c)
+    if (terrain.valid.data[c]) lo = std::min(lo, terrain.elevation.data[c]);
+  m_base = std::isfinite(lo) ? lo : 0.0f;
+  m_stride = std::max(1, static_cast<int>(std::ceil(static_cast<double>(std::max(terrain.nx(), terrain.ny())) / k_max_mesh_side)));
+  build_terrain();
+
+  // The streak and splash quad: corners (across, along).
+  const float quad[] = {-1, 0, 1, 0, -1, 1, 1, 1};
+  glGenBuffers(1, &g.quad_vbo);
+  glBindBuffer(GL_ARRAY_BUFFER, g.quad_vbo);
+  glBufferData(GL_ARRAY_BUFFER, sizeof quad, quad, GL_STATIC_DRAW);
+  glGenVertexArrays(1, &g.rain_vao);
+  glBindVertexArray(g.rain_vao);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 0, nullptr);
+  glGenBuffers(1, &g.rain_pos);
+  glGenBuffers(1, &g.rain_vel);
+  glBindBuffer(GL_ARRAY_BUFFER, g.rain_pos);
+  glEnableVertexAttribArray(1);
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
+  glVertexAttribDivisor(1, 1);
+  glBindBuffer(GL_ARRAY_BUFFER, g.rain_vel);
+  glEnableVertexAttribArray(2);
+  glVertexAttribPointer(2, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
+  glVertexAttribDivisor(2, 1);
+
+  glGenVertexArrays(1, &g.splash_vao);
+  glBindVertexArray(g.splash_vao);
+  glBindBuffer(GL_ARRAY_BUFFER, g.quad_vbo);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 0, nullptr);
+  glGenBuffers(1, &g.splash_vbo);
+  glBindBuffer(GL_ARRAY_BUFFER, g.splash_vbo);
+  for (GLuint a = 1; a <= 3; ++a) {
+    glEnableVertexAttribArray(a);
+    glVertexAttribDivisor(a, 1);
+  }
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 8 * sizeof(float), nullptr);
+  glVertexAttribPointer(2, 3, GL_FLOAT, GL_FALSE, 8 * sizeof(float), reinterpret_cast<void*>(3 * sizeof(float)));
+  glVertexAttribPointer(3, 2, GL_FLOAT, GL_FALSE, 8 * sizeof(float), reinterpret_cast<void*>(6 * sizeof(float)));
+
+  glGenVertexArrays(1, &g.particle_vao);
+  glBindVertexArray(g.particle_vao);
+  glGenBuffers(1, &g.particle_vbo);
+  glBindBuffer(GL_ARRAY_BUFFER, g.particle_vbo);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 0, nullptr);
+  glBindVertexArray(0);
+
+  // Textures: the matte, the splash frames, the environment.
+  const int matte_size = 64, splash_size = 64;
+  const auto matte = drop_matte_texture(matte_size);
+  glGenTextures(1, &g.matte_tex);
+  glBindTexture(GL_TEXTURE_2D, g.matte_tex);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_R8, matte_size, matte_size, 0, GL_RED, GL_UNSIGNED_BYTE, matte.data());
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  const auto frames = splash_textures(splash_size);
+  glGenTextures(1, &g.splash_tex);
+  glBindTexture(GL_TEXTURE_2D_ARRAY, g.splash_tex);
+  glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_RGBA8, splash_size, splash_size, k_splash_categories * k_splash_frames, 0, GL_RGBA,
+               GL_UNSIGNED_BYTE, frames.data());
+  glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  glGenTextures(1, &g.text_tex);
+  glGenTextures(1, &g.env_tex);
+  set_environment(environment);
+}
+
+SceneRenderer::~SceneRenderer() = default;
+
+Eigen::Vector3f SceneRenderer::world(double x_east, double y_south, double elevation) const {
+  const double height = m_terrain.dy * m_terrain.ny();
+  return {static_cast<float>(x_east), static_cast<float>(height - y_south),
+          static_cast<float>((elevation - m_base) * m_options.vertical_exaggeration)};
+}
+
+Eigen::Vector3d SceneRenderer::centre() const {
+  float hi = -INFINITY;
+  for (std::size_t c = 0; c < m_terrain.elevation.data.size(); ++c)
+    if (m_terrain.valid.data[c]) hi = std::max(hi, m_terrain.elevation.data[c]);
+  return {0.5 * m_terrain.dx * m_terrain.nx(), 0.5 * m_terrain.dy * m_terrain.ny(),
+          0.5 * (std::isfinite(hi) ? hi - m_base : 0.0f) * m_options.vertical_exaggeration};
+}
+
+double SceneRenderer::radius() const { return 0.5 * std::hypot(m_terrain.dx * m_terrain.nx(), m_terrain.dy * m_terrain.ny()); }
+
+void SceneRenderer::set_environment(const EnvironmentMap& environment) {
+  glBindTexture(GL_TEXTURE_2D, m_gl->env_tex);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB32F, environment.width, environment.height, 0, GL_RGB, GL_FLOAT, environment.rgb.data());
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  m_env_sh = project_environment(environment);
+}
+
+namespace {
+/// The grid meshes' vertex layout: position (3), normal (3), one scalar (height or depth), in the bound buffer.
+void mesh_attributes() {
+  for (GLuint a = 0; a < 3; ++a) glEnableVertexAttribArray(a);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 7 * sizeof(float), nullptr);
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 7 * sizeof(float), reinterpret_cast<void*>(3 * sizeof(float)));
+  glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, 7 * sizeof(float), reinterpret_cast<void*>(6 * sizeof(float)));
+}
+
+/// The world normal of a height field z(i, j) on mesh vertices (rows run south: north = -row), with
+/// scale_x = exaggeration / vertex spacing east, scale_y the same north.
+template <class Z>
+Eigen::Vector3d surface_normal(const Z& z, int i, int j, double scale_x, double scale_y) {
+  const double gx = (z(i + 1, j) - z(i - 1, j)) * 0.5 * scale_x;
+  const double gy = -(z(i, j + 1) - z(i, j - 1)) * 0.5 * scale_y;
+  return Eigen::Vector3d(-gx, -gy, 1).normalized();
+}
+
+void put_vertex(float* p, const Eigen::Vector3f& w, const Eigen::Vector3d& n, float value) {
+  p[0] = w.x();
+  p[1] = w.y();
+  p[2] = w.z();
+  p[3] = static_cast<float>(n.x());
+  p[4] = static_cast<float>(n.y());
+  p[5] = static_cast<float>(n.z());
+  p[6] = value;
+}
+
+/// Vertices of a decimated grid mesh: per vertex position, normal and one scalar (7 floats).
+struct MeshBuilder {
+  const terrain::Terrain& t;
+  int stride, mx, my;
+  [[nodiscard]] int cell_x(int i) const { return std::min(i * stride, t.nx() - 1); }
+  [[nodiscard]] int cell_y(int j) const { return std::min(j * stride, t.ny() - 1); }
+};
+}  // namespace
+
+void SceneRenderer::build_terrain() {
+  Gl& g = *m_gl;
+  const terrain::Terrain& t = m_terrain;
+  const int mx = (t.nx() + m_stride - 1) / m_stride, my = (t.ny() + m_stride - 1) / m_stride;
+  g.mesh_nx = mx;
+  g.mesh_ny = my;
+  const MeshBuilder mb{t, m_stride, mx, my};
+  float hi = -INFINITY;
+  for (std::size_t c = 0; c < t.elevation.data.size(); ++c)
+    if (t.valid.data[c]) hi = std::max(hi, t.elevation.data[c]);
+  const float span = std::isfinite(hi) && hi > m_base ? hi - m_base : 1.0f;
+  auto elev = [&](int i, int j) { return t.elevation.at(mb.cell_x(std::clamp(i, 0, mx - 1)), mb.cell_y(std::clamp(j, 0, my - 1))); };
+  std::vector<float> v(static_cast<std::size_t>(mx) * my * 7);
+  const double sx = t.dx * m_stride, sy = t.dy * m_stride, ex = m_options.vertical_exaggeration;
+  for (int j = 0; j < my; ++j)
+    for (int i = 0; i < mx; ++i) {
+      float* p = v.data() + (static_cast<std::size_t>(j) * mx + i) * 7;
+      const int cx = mb.cell_x(i), cy = mb.cell_y(j);
+      const Eigen::Vector3f w = world((cx + 0.5) * t.dx, (cy + 0.5) * t.dy, t.elevation.at(cx, cy));
+      // Normal in the world frame: rows run south, so d/dy_north = -d/drow.
+      put_vertex(p, w, surface_normal(elev, i, j, ex / sx, ex / sy), (t.elevation.at(cx, cy) - m_base) / span);
+    }
+  std::vector<unsigned> idx;
+  idx.reserve(static_cast<std::size_t>(mx) * my * 6);
+  for (int j = 0; j + 1 < my; ++j)
+    for (int i = 0; i + 1 < mx; ++i) {
+      const bool ok = t.valid.at(mb.cell_x(i), mb.cell_y(j)) && t.valid.at(mb.cell_x(i + 1), mb.cell_y(j)) &&
+                      t.valid.at(mb.cell_x(i), mb.cell_y(j + 1)) && t.valid.at(mb.cell_x(i + 1), mb.cell_y(j + 1));
+      if (!ok) continue;  // nodata leaves a hole
+      const unsigned a = static_cast<unsigned>(j * mx + i), b = a + 1, c = a + static_cast<unsigned>(mx), d = c + 1;
+      idx.insert(idx.end(), {a, c, b, b, c, d});
+    }
+  g.mesh_indices = static_cast<GLsizei>(idx.size());
+  glGenVertexArrays(1, &g.terrain_vao);
+  glBindVertexArray(g.terrain_vao);
+  glGenBuffers(1, &g.terrain_vbo);
+  glBindBuffer(GL_ARRAY_BUFFER, g.terrain_vbo);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(v.size() * sizeof(float)), v.data(), GL_STATIC_DRAW);
+  glGenBuffers(1, &g.mesh_ibo);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.mesh_ibo);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(idx.size() * sizeof(unsigned)), idx.data(), GL_STATIC_DRAW);
+  mesh_attributes();
+  // The water shares the index buffer; its vertices change every frame.
+  glGenVertexArrays(1, &g.water_vao);
+  glBindVertexArray(g.water_vao);
+  glGenBuffers(1, &g.water_vbo);
+  glBindBuffer(GL_ARRAY_BUFFER, g.water_vbo);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(v.size() * sizeof(float)), nullptr, GL_DYNAMIC_DRAW);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.mesh_ibo);
+  mesh_attributes();
+  glBindVertexArray(0);
+}
+
+void SceneRenderer::update_water(const core::Grid<float>& depth) {
+  Gl& g = *m_gl;
+  const terrain::Terrain& t = m_terrain;
+  const int mx = g.mesh_nx, my = g.mesh_ny;
+  const MeshBuilder mb{t, m_stride, mx, my};
+  auto depth_at = [&](int i, int j) {
+    const float d = depth.at(mb.cell_x(std::clamp(i, 0, mx - 1)), mb.cell_y(std::clamp(j, 0, my - 1)));
+    return std::isfinite(d) ? std::max(d, 0.0f) : 0.0f;
+  };
+  // A dry vertex next to wet ones takes the neighbours' level (so the shore is not a ramp to the bed).
+  auto level = [&](int i, int j) {
+    const int ci = std::clamp(i, 0, mx - 1), cj = std::clamp(j, 0, my - 1);
+    const float d = depth_at(ci, cj);
+    const float z = t.elevation.at(mb.cell_x(ci), mb.cell_y(cj));
+    if (d >= m_options.wet_threshold_m) return z + d;
+    float best = -INFINITY;
+    for (int b = -1; b <= 1; ++b)
+      for (int a = -1; a <= 1; ++a) {
+        const int ni = std::clamp(ci + a, 0, mx - 1), nj = std::clamp(cj + b, 0, my - 1);
+        const float nd = depth_at(ni, nj);
+        if (nd >= m_options.wet_threshold_m) best = std::max(best, t.elevation.at(mb.cell_x(ni), mb.cell_y(nj)) + nd);
+      }
+    return std::isfinite(best) ? std::min(best, z) : z;
+  };
+  std::vector<float> v(static_cast<std::size_t>(mx) * my * 7);
+  const double sx = t.dx * m_stride, sy = t.dy * m_stride, ex = m_options.vertical_exaggeration;
+  for (int j = 0; j < my; ++j)
+    for (int i = 0; i < mx; ++i) {
+      float* p = v.data() + (static_cast<std::size_t>(j) * mx + i) * 7;
+      const int cx = mb.cell_x(i), cy = mb.cell_y(j);
+      const Eigen::Vector3f w = world((cx + 0.5) * t.dx, (cy + 0.5) * t.dy, level(i, j));
+      put_vertex(p, w, surface_normal(level, i, j, ex / sx, ex / sy), depth_at(i, j));
+    }
+  glBindBuffer(GL_ARRAY_BUFFER, g.water_vbo);
+  glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(v.size() * sizeof(float)), v.data());
+  g.water_ready = true;
+}
+
+void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int width, int height) {
+  Gl& g = *m_gl;
+  const double aspect = static_cast<double>(width) / std::max(1, height);
+  const Eigen::Matrix4f vp = camera.view_projection(aspect);
+  const Eigen::Matrix4f inv_vp = vp.inverse();
+  const Eigen::Vector3f eye = camera.eye().cast<float>();
+  glViewport(0, 0, width, height);
+  glClearColor(0, 0, 0, 1);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glActiveTexture(GL_TEXTURE0);
+  glBindTexture(GL_TEXTURE_2D, g.env_tex);
+
+  // Sky.
+  glDisable(GL_DEPTH_TEST);
+  if (m_options.sky) {
+    glUseProgram(g.sky);
+    glUniform1i(at(g.sky, "env_map"), 0);
+    glUniformMatrix4fv(at(g.sky, "inv_vp"), 1, GL_FALSE, inv_vp.data());
+    glBindVertexArray(g.empty_vao);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+  }
+
+  // Terrain.
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LEQUAL);
+  glUseProgram(g.terrain);
+  glUniformMatrix4fv(at(g.terrain, "vp"), 1, GL_FALSE, vp.data());
+  glBindVertexArray(g.terrain_vao);
+  glDrawElements(GL_TRIANGLES, g.mesh_indices, GL_UNSIGNED_INT, nullptr);
+
+  glEnable(GL_BLEND);
+  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+  // Water: the carpet, or the SPH particles.
+  if (m_options.show_particles && f.particle_xyz && !f.particle_xyz->empty()) {
+    glEnable(GL_PROGRAM_POINT_SIZE);
+    glUseProgram(g.particles);
+    glUniformMatrix4fv(at(g.particles, "vp"), 1, GL_FALSE, vp.data());
+    const double p11 = camera.fov_deg > 0 ? 1 / std::tan(0.5 * camera.fov_deg * std::numbers::pi / 180) : 1 / camera.distance;
+    glUniform1f(at(g.particles, "size_scale"), static_cast<float>(f.particle_radius_m * p11 * height));
+    glBindVertexArray(g.particle_vao);
+    glBindBuffer(GL_ARRAY_BUFFER, g.particle_vbo);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(f.particle_xyz->size() * sizeof(float)), f.particle_xyz->data(), GL_STREAM_DRAW);
+    glDrawArrays(GL_POINTS, 0, static_cast<GLsizei>(f.particle_xyz->size() / 3));
+  } else if (m_options.water && f.depth) {
+    update_water(*f.depth);
+    glUseProgram(g.water);
+    glUniform1i(at(g.water, "env_map"), 0);
+    glUniformMatrix4fv(at(g.water, "vp"), 1, GL_FALSE, vp.data());
+    glUniform3fv(at(g.water, "eye"), 1, eye.data());
+    glUniform1f(at(g.water, "wet"), static_cast<float>(m_options.wet_threshold_m));
+    glBindVertexArray(g.water_vao);
+    glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    glDrawElements(GL_TRIANGLES, g.mesh_indices, GL_UNSIGNED_INT, nullptr);
+    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+  }
+
+  glDepthMask(GL_FALSE);
+  const Eigen::Vector3d ambient = m_env_sh.row(0).transpose() * (0.5 / std::sqrt(std::numbers::pi));  // the map's mean radiance
+  // Splashes.
+  if (m_options.splashes && f.splashes && !f.splashes->empty()) {
+    std::vector<float> inst;
+    inst.reserve(f.splashes->size() * 8);
+    for (const Splash& s : *f.splashes) {
+      const int age = f.frame - s.born_frame;
+      if (age < 0 || age >= k_splash_frames) continue;
+      inst.insert(inst.end(), {s.position.x(), s.position.y(), s.position.z(), s.normal.x(), s.normal.y(), s.normal.z(),
+                               static_cast<float>(s.category), static_cast<float>(age)});
+    }
+    if (!inst.empty()) {
+      glUseProgram(g.splash);
+      glUniformMatrix4fv(at(g.splash, "vp"), 1, GL_FALSE, vp.data());
+      glUniform3fv(at(g.splash, "eye"), 1, eye.data());
+      glUniform1f(at(g.splash, "size"), static_cast<float>(0.35 * std::min(m_terrain.dx, m_terrain.dy)));
+      const Eigen::Vector3f amb = ambient.cast<float>();
+      glUniform3fv(at(g.splash, "ambient"), 1, amb.data());
+      glActiveTexture(GL_TEXTURE1);
+      glBindTexture(GL_TEXTURE_2D_ARRAY, g.splash_tex);
+      glUniform1i(at(g.splash, "frames"), 1);
+      glBindVertexArray(g.splash_vao);
+      glBindBuffer(GL_ARRAY_BUFFER, g.splash_vbo);
+      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(inst.size() * sizeof(float)), inst.data(), GL_STREAM_DRAW);
+      glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(inst.size() / 8));
+      glActiveTexture(GL_TEXTURE0);
+    }
+  }
+  // Rain streaks, lit by PRT.
+  if (m_options.rain && f.drop_xyz && f.drop_velocity && !f.drop_xyz->empty()) {
+    glUseProgram(g.rain);
+    glUniformMatrix4fv(at(g.rain, "vp"), 1, GL_FALSE, vp.data());
+    glUniform3fv(at(g.rain, "eye"), 1, eye.data());
+    glUniform1f(at(g.rain, "exposure"), static_cast<float>(m_options.exposure_s));
+    glUniform1f(at(g.rain, "width"), static_cast<float>(f.drop_diameter_m * m_options.drop_scale));
+    std::vector<float> sh(k_sh_count * 3);
+    for (int k = 0; k < k_sh_count; ++k)
+      for (int c = 0; c < 3; ++c) sh[static_cast<std::size_t>(3 * k + c)] = static_cast<float>(m_env_sh(k, c));
+    glUniform3fv(at(g.rain, "sh_env"), k_sh_count, sh.data());
+    const Eigen::Vector4f z = m_rtf.zonal().cast<float>();
+    glUniform4fv(at(g.rain, "zonal"), 1, z.data());
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_2D, g.matte_tex);
+    glUniform1i(at(g.rain, "matte"), 1);
+    glBindVertexArray(g.rain_vao);
+    glBindBuffer(GL_ARRAY_BUFFER, g.rain_pos);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(f.drop_xyz->size() * sizeof(float)), f.drop_xyz->data(), GL_STREAM_DRAW);
+    glBindBuffer(GL_ARRAY_BUFFER, g.rain_vel);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(f.drop_velocity->size() * sizeof(float)), f.drop_velocity->data(),
+                 GL_STREAM_DRAW);
+    glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(f.drop_xyz->size() / 3));
+    glActiveTexture(GL_TEXTURE0);
+  }
+  glDepthMask(GL_TRUE);
+
+  // Overlay.
+  if (!f.overlay.empty()) {
+    const TextImage img = render_text(f.overlay, height >= 600 ? 2 : 1);
+    glDisable(GL_DEPTH_TEST);
+    glBindTexture(GL_TEXTURE_2D, g.text_tex);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, img.width, img.height, 0, GL_RGBA, GL_UNSIGNED_BYTE, img.rgba.data());
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glUseProgram(g.overlay);
+    glUniform1i(at(g.overlay, "text"), 0);
+    const auto fw = static_cast<float>(width), fh = static_cast<float>(height);
+    const float x0 = -1 + 16.0f / fw, y1 = 1 - 16.0f / fh;
+    glUniform4f(at(g.overlay, "rect"), x0, y1 - 2.0f * static_cast<float>(img.height) / fh, x0 + 2.0f * static_cast<float>(img.width) / fw, y1);
+    glBindVertexArray(g.empty_vao);
+    glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+    glEnable(GL_DEPTH_TEST);
+  }
+  glDisable(GL_BLEND);
+  glBindVertexArray(0);
+  const GLenum err = glGetError();
+  if (err != GL_NO_ERROR) throw Error("viewer: OpenGL error " + std::to_string(err) + " while drawing a frame");
+}
+
+OffscreenTarget::OffscreenTarget(int width, int height) : m_width(width), m_height(height) {
+  glGenFramebuffers(1, &m_fbo);
+  glBindFramebuffer(GL_FRAMEBUFFER, m_fbo);
+  glGenRenderbuffers(1, &m_colour);
+  glBindRenderbuffer(GL_RENDERBUFFER, m_colour);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width, height);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, m_colour);
+  glGenRenderbuffers(1, &m_depth);
+  glBindRenderbuffer(GL_RENDERBUFFER, m_depth);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, height);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, m_depth);
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+    throw Error("viewer: an offscreen framebuffer of " + std::to_string(width) + " x " + std::to_string(height) +
+                " pixels is not complete; expected a smaller size");
+}
+
+OffscreenTarget::~OffscreenTarget() {
+  glDeleteFramebuffers(1, &m_fbo);
+  glDeleteRenderbuffers(1, &m_colour);
+  glDeleteRenderbuffers(1, &m_depth);
+}
+
+void OffscreenTarget::bind() const { glBindFramebuffer(GL_FRAMEBUFFER, m_fbo); }
+
+std::vector<std::uint8_t> OffscreenTarget::read_rgba() const {
+  std::vector<std::uint8_t> px(static_cast<std::size_t>(m_width) * m_height * 4);
+  bind();
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, m_width, m_height, GL_RGBA, GL_UNSIGNED_BYTE, px.data());
+  flip_rows(px, m_width, m_height);  // GL's row 0 is the bottom
+  return px;
+}
+
+}  // namespace rainflood::viewer

@@ -1,0 +1,108 @@
+#pragma once
+// The preview's picture (DESIGN.md §5, paper Figs. 5, 7 and 9): the terrain as a hillshaded mesh with
+// an elevation ramp; the carpet water with environment-mapped Fresnel reflection and refraction,
+// tinted by depth (or the SPH particles instead); rain streaks lit by PRT; splash sprites; the sky
+// from the environment map; a text overlay. It only reads the frame's data; it owns GL objects, so a
+// context must be current for its whole life.
+//
+// World frame [m]: x east from the DEM's west edge, y north from its south edge, z = (elevation -
+// lowest terrain) x vertical exaggeration.
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/grid.hpp"
+#include "terrain/terrain.hpp"
+#include "viewer/gl/camera.hpp"
+#include "viewer/shading/drop_transfer.hpp"
+#include "viewer/shading/environment.hpp"
+
+namespace rainflood::viewer {
+
+struct RenderOptions {
+  double vertical_exaggeration = 1.0;
+  double drop_scale = 40;         ///< streak width = drop diameter x this (a 2 mm drop is far below a pixel at landscape scale)
+  double exposure_s = 1.0 / 30;   ///< streak length = speed x exposure (the virtual camera's shutter)
+  bool show_particles = false;    ///< the SPH particles instead of the carpet water (paper Fig. 7a against 7b)
+  bool water = true;
+  bool rain = true;
+  bool splashes = true;
+  bool sky = true;                ///< the environment map as the background (else black)
+  double wet_threshold_m = 0.02;  ///< water thinner than this is not drawn (a film of a few particles on a slope)
+};
+
+/// One splash: where a drop hit, the surface normal there, and the frame it started in.
+struct Splash {
+  Eigen::Vector3f position;  ///< world frame
+  Eigen::Vector3f normal;    ///< unit, of the water or terrain surface
+  int category = 0;          ///< splash_category of the slope
+  int born_frame = 0;
+};
+
+struct FrameData {
+  const core::Grid<float>* depth = nullptr;           ///< [m] per DEM cell (the carpet); null = no water
+  const std::vector<float>* particle_xyz = nullptr;   ///< world frame, 3 per particle
+  float particle_radius_m = 0;
+  const std::vector<float>* drop_xyz = nullptr;       ///< world frame, 3 per drop
+  const std::vector<float>* drop_velocity = nullptr;  ///< [m/s], 3 per drop (east, north, up)
+  float drop_diameter_m = 0.002f;
+  const std::vector<Splash>* splashes = nullptr;
+  int frame = 0;
+  std::string overlay;                                ///< text in the top-left corner; empty = none
+};
+
+class SceneRenderer {
+public:
+  SceneRenderer(const terrain::Terrain& terrain, const EnvironmentMap& environment, const RenderOptions& options);
+  ~SceneRenderer();
+  SceneRenderer(const SceneRenderer&) = delete;
+  SceneRenderer& operator=(const SceneRenderer&) = delete;
+
+  /// World position of a point at elevation z [m] at local (x east, y south from the north edge) [m].
+  [[nodiscard]] Eigen::Vector3f world(double x_east, double y_south, double elevation) const;
+  /// The terrain's centre and half-diagonal in the world frame (for the camera).
+  [[nodiscard]] Eigen::Vector3d centre() const;
+  [[nodiscard]] double radius() const;
+  [[nodiscard]] const RenderOptions& options() const { return m_options; }
+  RenderOptions& options() { return m_options; }
+  /// Replaces the environment map (the water's reflections, the sky and the rain's SH lighting).
+  void set_environment(const EnvironmentMap& environment);
+  [[nodiscard]] const ShColour& environment_sh() const { return m_env_sh; }
+  [[nodiscard]] const DropTransfer& drop_transfer() const { return m_rtf; }
+  /// Draws into the bound framebuffer of width x height pixels.
+  void draw(const FrameData& frame, const OrbitCamera& camera, int width, int height);
+
+private:
+  struct Gl;
+  void build_terrain();
+  void update_water(const core::Grid<float>& depth);
+
+  const terrain::Terrain& m_terrain;
+  RenderOptions m_options;
+  DropTransfer m_rtf;
+  ShColour m_env_sh;
+  float m_base = 0;
+  int m_stride = 1;
+  std::unique_ptr<Gl> m_gl;
+};
+
+/// A colour + depth framebuffer to draw into without a window.
+class OffscreenTarget {
+public:
+  OffscreenTarget(int width, int height);
+  ~OffscreenTarget();
+  OffscreenTarget(const OffscreenTarget&) = delete;
+  OffscreenTarget& operator=(const OffscreenTarget&) = delete;
+  void bind() const;
+  /// The pixels, RGBA, row 0 at the top.
+  [[nodiscard]] std::vector<std::uint8_t> read_rgba() const;
+  [[nodiscard]] int width() const { return m_width; }
+  [[nodiscard]] int height() const { return m_height; }
+
+private:
+  int m_width, m_height;
+  unsigned m_fbo = 0, m_colour = 0, m_depth = 0;
+};
+
+}  // namespace rainflood::viewer
