@@ -99,13 +99,19 @@ endif()
 
 # ---- The viewer: found or refused explicitly, like CUDA.
 set(RAINFLOOD_HAS_VIEWER OFF)
+set(RAINFLOOD_HAS_WINDOW OFF)
+option(RAINFLOOD_VIEWER_HEADLESS_ONLY "Build the viewer without GLFW (headless frames only; the preview window stops with a message)" OFF)
 if(NOT RAINFLOOD_WITH_VIEWER STREQUAL "OFF")
   set(OpenGL_GL_PREFERENCE GLVND)
   find_package(OpenGL QUIET COMPONENTS OpenGL EGL)
   find_package(glfw3 3.3 QUIET)
   find_package(PNG QUIET)
-  if(OpenGL_OpenGL_FOUND AND OpenGL_EGL_FOUND AND glfw3_FOUND AND PNG_FOUND)
+  # The window needs GLFW as well; headless frames (and the GPU machine's render benchmark) do not.
+  if(OpenGL_OpenGL_FOUND AND OpenGL_EGL_FOUND AND PNG_FOUND AND (glfw3_FOUND OR RAINFLOOD_VIEWER_HEADLESS_ONLY))
     set(RAINFLOOD_HAS_VIEWER ON)
+    if(glfw3_FOUND AND NOT RAINFLOOD_VIEWER_HEADLESS_ONLY)
+      set(RAINFLOOD_HAS_WINDOW ON)
+    endif()
   elseif(RAINFLOOD_WITH_VIEWER STREQUAL "ON")
     message(FATAL_ERROR "rainflood: RAINFLOOD_WITH_VIEWER=ON needs OpenGL (${OpenGL_OpenGL_FOUND}), EGL (${OpenGL_EGL_FOUND}), "
                         "GLFW 3.3 (${glfw3_FOUND}) and libpng (${PNG_FOUND}); run scripts/setup.sh or configure with "

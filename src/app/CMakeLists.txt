@@ -18,8 +18,14 @@ set_target_properties(rainflood PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BI
 # The preview's subcommands (viewer/app) when the viewer is built; else they say it was not.
 if(RAINFLOOD_HAS_VIEWER)
   target_sources(rainflood PRIVATE ${PROJECT_SOURCE_DIR}/viewer/app/frame_builder.cpp ${PROJECT_SOURCE_DIR}/viewer/app/view_session.cpp
-                 ${PROJECT_SOURCE_DIR}/viewer/app/render_command.cpp ${PROJECT_SOURCE_DIR}/viewer/app/preview_command.cpp)
+                 ${PROJECT_SOURCE_DIR}/viewer/app/render_command.cpp)
   target_link_libraries(rainflood PRIVATE rainflood_gl)
+  if(RAINFLOOD_HAS_WINDOW)
+    target_sources(rainflood PRIVATE ${PROJECT_SOURCE_DIR}/viewer/app/preview_command.cpp)
+    target_link_libraries(rainflood PRIVATE rainflood_window)
+  else()
+    target_sources(rainflood PRIVATE no_window.cpp)
+  endif()
 else()
   target_sources(rainflood PRIVATE no_viewer.cpp)
 endif()

@@ -7,7 +7,7 @@
 #endif
 
 /// Keeps the loop that follows rolled on the GPU: a neighbour loop unrolled around a large body
-/// multiplies the code past the instruction cache (measured: 2-3x slower, docs/PERFORMANCE.md).
+/// multiplies the code (the unrolled loop of 2750b77 was 3-5x slower on an H100, docs/PERFORMANCE.md).
 #if defined(__CUDA_ARCH__)
 #define RAINFLOOD_NO_UNROLL _Pragma("unroll 1")
 #else

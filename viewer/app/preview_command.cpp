@@ -13,7 +13,7 @@
 #include "core/error.hpp"
 #include "viewer/app/view_session.hpp"
 #include "viewer/gl/gl.hpp"
-#include "viewer/gl/gl_context.hpp"
+#include "viewer/gl/window.hpp"
 #include "viewer/gl/png_writer.hpp"
 
 #include <algorithm>
