@@ -15,7 +15,6 @@ namespace rainflood::viewer {
 
 namespace {
 
-constexpr int k_max_mesh_side = 1024;  ///< terrain and water meshes are decimated to at most this many vertices a side
 
 // ---- Shaders (GLSL 3.30 core). Colours are linear; each shader writes gamma 2.2.
 constexpr const char* k_common = R"(#version 330 core
@@ -72,6 +71,42 @@ void main() {
   colour = to_screen(ramp(clamp(h, 0.0, 1.0)) * shade, 1.0);
 })";
 
+// The water mesh is displaced on the GPU: per frame only the depth texture changes. A dry vertex next
+// to wet ones takes their level, below its own bed (so the shore is a clean line, not a ramp).
+constexpr const char* k_water_vs = R"(#version 330 core
+layout(location = 0) in vec4 vertex;  // world x, y [m]; mesh column, row
+uniform mat4 vp;
+uniform sampler2D bed;    // world z of the terrain at each mesh vertex
+uniform sampler2D depth;  // water depth [m] at each mesh vertex
+uniform float wet;
+uniform float exaggeration;
+uniform vec2 spacing;     // world metres between mesh vertices, east and north
+out vec3 wpos;
+out vec3 n;
+out float h;
+float depth_at(ivec2 p) { return texelFetch(depth, clamp(p, ivec2(0), textureSize(depth, 0) - 1), 0).r; }
+float bed_at(ivec2 p) { return texelFetch(bed, clamp(p, ivec2(0), textureSize(bed, 0) - 1), 0).r; }
+float level(ivec2 p) {
+  float d = depth_at(p), z = bed_at(p);
+  if (d >= wet) return z + d * exaggeration;
+  float best = -1e30;
+  for (int b = -1; b <= 1; ++b)
+    for (int a = -1; a <= 1; ++a) {
+      ivec2 q = p + ivec2(a, b);
+      float nd = depth_at(q);
+      if (nd >= wet) best = max(best, bed_at(q) + nd * exaggeration);
+    }
+  return best > -1e29 ? min(best, z) : z;
+}
+void main() {
+  ivec2 p = ivec2(vertex.zw);
+  float gx = (level(p + ivec2(1, 0)) - level(p - ivec2(1, 0))) * 0.5 / spacing.x;
+  float gy = -(level(p + ivec2(0, 1)) - level(p - ivec2(0, 1))) * 0.5 / spacing.y;  // rows run south
+  n = normalize(vec3(-gx, -gy, 1.0));
+  wpos = vec3(vertex.xy, level(p));
+  h = depth_at(p);
+  gl_Position = vp * vec4(wpos, 1.0);
+})";
 constexpr const char* k_water_fs = R"(
 in vec3 wpos;
 in vec3 n;
@@ -250,7 +285,8 @@ struct SceneRenderer::Gl {
   GLuint terrain_vao = 0, terrain_vbo = 0, mesh_ibo = 0;
   GLsizei mesh_indices = 0;
   GLuint water_vao = 0, water_vbo = 0;
-  bool water_ready = false;
+  GLuint bed_tex = 0, depth_tex = 0;
+  std::vector<float> depth_upload;
   GLuint particle_vao = 0, particle_vbo = 0;
   GLuint quad_vbo = 0;
   GLuint rain_vao = 0, rain_pos = 0, rain_vel = 0;
@@ -264,8 +300,8 @@ struct SceneRenderer::Gl {
     glDeleteVertexArrays(6, vaos);
     GLuint bufs[] = {terrain_vbo, mesh_ibo, water_vbo, particle_vbo, quad_vbo, rain_pos, rain_vel, splash_vbo};
     glDeleteBuffers(8, bufs);
-    GLuint tex[] = {env_tex, matte_tex, splash_tex, text_tex};
-    glDeleteTextures(4, tex);
+    GLuint tex[] = {env_tex, matte_tex, splash_tex, text_tex, bed_tex, depth_tex};
+    glDeleteTextures(6, tex);
   }
 };
 
@@ -274,7 +310,7 @@ SceneRenderer::SceneRenderer(const terrain::Terrain& terrain, const EnvironmentM
   Gl& g = *m_gl;
   g.sky = program(k_sky_vs, k_sky_fs, "sky");
   g.terrain = program(k_mesh_vs, k_terrain_fs, "terrain");
-  g.water = program(k_mesh_vs, k_water_fs, "water");
+  g.water = program(k_water_vs, k_water_fs, "water");
   g.particles = program(k_particle_vs, k_particle_fs, "particles");
   g.rain = program(k_rain_vs, k_rain_fs, "rain");
   g.splash = program(k_splash_vs, k_splash_fs, "splash");
@@ -285,7 +321,7 @@ SceneRenderer::SceneRenderer(const terrain::Terrain& terrain, const EnvironmentM
   for (std::size_t c = 0; c < terrain.elevation.data.size(); ++c)
     if (terrain.valid.data[c]) lo = std::min(lo, terrain.elevation.data[c]);
   m_base = std::isfinite(lo) ? lo : 0.0f;
-  m_stride = std::max(1, static_cast<int>(std::ceil(static_cast<double>(std::max(terrain.nx(), terrain.ny())) / k_max_mesh_side)));
+  m_stride = std::max(1, static_cast<int>(std::ceil(static_cast<double>(std::max(terrain.nx(), terrain.ny())) / std::max(2, options.max_mesh_side))));
   build_terrain();
 
   // The streak and splash quad: corners (across, along).
@@ -463,53 +499,51 @@ void SceneRenderer::build_terrain() {
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.mesh_ibo);
   glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(idx.size() * sizeof(unsigned)), idx.data(), GL_STATIC_DRAW);
   mesh_attributes();
-  // The water shares the index buffer; its vertices change every frame.
+  // The water shares the index buffer; its vertices are (world x, y, column, row), fixed, and the bed's
+  // world z is a texture: the vertex shader adds the depth texture of each frame.
+  std::vector<float> wv(static_cast<std::size_t>(mx) * my * 4), bed(static_cast<std::size_t>(mx) * my);
+  for (int j = 0; j < my; ++j)
+    for (int i = 0; i < mx; ++i) {
+      const std::size_t k = static_cast<std::size_t>(j) * mx + i;
+      const Eigen::Vector3f w = world((mb.cell_x(i) + 0.5) * t.dx, (mb.cell_y(j) + 0.5) * t.dy, t.elevation.at(mb.cell_x(i), mb.cell_y(j)));
+      wv[4 * k] = w.x();
+      wv[4 * k + 1] = w.y();
+      wv[4 * k + 2] = static_cast<float>(i);
+      wv[4 * k + 3] = static_cast<float>(j);
+      bed[k] = w.z();
+    }
   glGenVertexArrays(1, &g.water_vao);
   glBindVertexArray(g.water_vao);
   glGenBuffers(1, &g.water_vbo);
   glBindBuffer(GL_ARRAY_BUFFER, g.water_vbo);
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(v.size() * sizeof(float)), nullptr, GL_DYNAMIC_DRAW);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(wv.size() * sizeof(float)), wv.data(), GL_STATIC_DRAW);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.mesh_ibo);
-  mesh_attributes();
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, 0, nullptr);
   glBindVertexArray(0);
+  auto float_texture = [&](GLuint& tex, const float* data) {
+    glGenTextures(1, &tex);
+    glBindTexture(GL_TEXTURE_2D, tex);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_R32F, mx, my, 0, GL_RED, GL_FLOAT, data);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  };
+  float_texture(g.bed_tex, bed.data());
+  g.depth_upload.assign(bed.size(), 0.0f);
+  float_texture(g.depth_tex, g.depth_upload.data());
 }
 
 void SceneRenderer::update_water(const core::Grid<float>& depth) {
   Gl& g = *m_gl;
-  const terrain::Terrain& t = m_terrain;
-  const int mx = g.mesh_nx, my = g.mesh_ny;
-  const MeshBuilder mb{t, m_stride, mx, my};
-  auto depth_at = [&](int i, int j) {
-    const float d = depth.at(mb.cell_x(std::clamp(i, 0, mx - 1)), mb.cell_y(std::clamp(j, 0, my - 1)));
-    return std::isfinite(d) ? std::max(d, 0.0f) : 0.0f;
-  };
-  // A dry vertex next to wet ones takes the neighbours' level (so the shore is not a ramp to the bed).
-  auto level = [&](int i, int j) {
-    const int ci = std::clamp(i, 0, mx - 1), cj = std::clamp(j, 0, my - 1);
-    const float d = depth_at(ci, cj);
-    const float z = t.elevation.at(mb.cell_x(ci), mb.cell_y(cj));
-    if (d >= m_options.wet_threshold_m) return z + d;
-    float best = -INFINITY;
-    for (int b = -1; b <= 1; ++b)
-      for (int a = -1; a <= 1; ++a) {
-        const int ni = std::clamp(ci + a, 0, mx - 1), nj = std::clamp(cj + b, 0, my - 1);
-        const float nd = depth_at(ni, nj);
-        if (nd >= m_options.wet_threshold_m) best = std::max(best, t.elevation.at(mb.cell_x(ni), mb.cell_y(nj)) + nd);
-      }
-    return std::isfinite(best) ? std::min(best, z) : z;
-  };
-  std::vector<float> v(static_cast<std::size_t>(mx) * my * 7);
-  const double sx = t.dx * m_stride, sy = t.dy * m_stride, ex = m_options.vertical_exaggeration;
-  for (int j = 0; j < my; ++j)
-    for (int i = 0; i < mx; ++i) {
-      float* p = v.data() + (static_cast<std::size_t>(j) * mx + i) * 7;
-      const int cx = mb.cell_x(i), cy = mb.cell_y(j);
-      const Eigen::Vector3f w = world((cx + 0.5) * t.dx, (cy + 0.5) * t.dy, level(i, j));
-      put_vertex(p, w, surface_normal(level, i, j, ex / sx, ex / sy), depth_at(i, j));
+  const MeshBuilder mb{m_terrain, m_stride, g.mesh_nx, g.mesh_ny};
+  for (int j = 0; j < g.mesh_ny; ++j)
+    for (int i = 0; i < g.mesh_nx; ++i) {
+      const float d = depth.at(mb.cell_x(i), mb.cell_y(j));
+      g.depth_upload[static_cast<std::size_t>(j) * g.mesh_nx + i] = std::isfinite(d) && d > 0 ? d : 0.0f;
     }
-  glBindBuffer(GL_ARRAY_BUFFER, g.water_vbo);
-  glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(v.size() * sizeof(float)), v.data());
-  g.water_ready = true;
+  glBindTexture(GL_TEXTURE_2D, g.depth_tex);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, g.mesh_nx, g.mesh_ny, GL_RED, GL_FLOAT, g.depth_upload.data());
 }
 
 void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int width, int height) {
@@ -559,6 +593,15 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
     update_water(*f.depth);
     glUseProgram(g.water);
     glUniform1i(at(g.water, "env_map"), 0);
+    glActiveTexture(GL_TEXTURE2);
+    glBindTexture(GL_TEXTURE_2D, g.bed_tex);
+    glUniform1i(at(g.water, "bed"), 2);
+    glActiveTexture(GL_TEXTURE3);
+    glBindTexture(GL_TEXTURE_2D, g.depth_tex);
+    glUniform1i(at(g.water, "depth"), 3);
+    glActiveTexture(GL_TEXTURE0);
+    glUniform1f(at(g.water, "exaggeration"), static_cast<float>(m_options.vertical_exaggeration));
+    glUniform2f(at(g.water, "spacing"), static_cast<float>(m_terrain.dx * m_stride), static_cast<float>(m_terrain.dy * m_stride));
     glUniformMatrix4fv(at(g.water, "vp"), 1, GL_FALSE, vp.data());
     glUniform3fv(at(g.water, "eye"), 1, eye.data());
     glUniform1f(at(g.water, "wet"), static_cast<float>(m_options.wet_threshold_m));

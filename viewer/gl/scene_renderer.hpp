@@ -29,6 +29,7 @@ struct RenderOptions {
   bool rain = true;
   bool splashes = true;
   bool sky = true;                ///< the environment map as the background (else black)
+  int max_mesh_side = 1024;       ///< terrain and water meshes are decimated to at most this many vertices a side
   double wet_threshold_m = 0.02;  ///< water thinner than this is not drawn (a film of a few particles on a slope)
 };
 
