@@ -88,3 +88,18 @@ TEST(Preview, TheWindowDrawsTheRunUnderXvfb) {
   for (int c = 0; c < 3; ++c) diff += std::abs(px[centre + c] - px[corner + c]);
   EXPECT_GT(diff, 20);
 }
+
+TEST(Render, VideoNeedsFfmpeg) {
+  TempDir out("render-video");
+  const bool have_ffmpeg = test_support::run_command("command -v ffmpeg").exit_code == 0;
+  const auto r = test_support::run_command(render_command(out, "--frames 2 --every 10 --width 160 --height 90 --video"));
+  if (have_ffmpeg) {
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_TRUE(std::filesystem::is_regular_file(out / "preview.mp4")) << r.output;
+  } else {
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find("--video: ffmpeg is not on PATH"), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << "one line: " << r.output;
+    EXPECT_FALSE(std::filesystem::exists(out / "frame_00000.png")) << "it stops before rendering";
+  }
+}

@@ -4,6 +4,9 @@
 // machine as well.
 //
 // Usage: validate_sph --case lake_at_rest|dam_break_dry|dam_break_wet --out DIR [--full] [--backend cpu|cuda]
+//                     [--spacing S] [--alpha A]
+//   S: particle spacing [m] instead of the case's reduced or full one (a convergence series);
+//   A: the artificial viscosity alpha instead of the case's.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -24,7 +27,11 @@ namespace {
 struct Options {
   std::string case_name, out, backend = "cpu";
   bool full = false;
+  double spacing = 0;  ///< > 0: overrides the case's spacing [m]
+  double alpha = -1;   ///< >= 0: overrides the case's artificial viscosity
 };
+
+double spacing_of(const Options& o, double reduced, double full) { return o.spacing > 0 ? o.spacing : (o.full ? full : reduced); }
 
 std::unique_ptr<sph::Solver> make_solver(const Options& o, const terrain::Terrain& t, const sph::SphConfig& cfg, std::string& chosen) {
   return backends::make_sph_solver(backends::parse_backend(o.backend), t, cfg, chosen);
@@ -45,7 +52,7 @@ std::string num(double v) {
 /// Lake at rest: a closed bowl with bumps, filled flat, relaxed, then left alone. Records the largest
 /// and the rms particle speed, the spread of the surface over the deep columns, and the particle count.
 int lake_at_rest(const Options& o) {
-  const double s = o.full ? 0.04 : 0.08;
+  const double s = spacing_of(o, 0.08, 0.04);
   const double record = o.full ? 30.0 : 5.0;
   const double n_cells = 15, cell = 0.2, c = 0.5 * n_cells * cell;
   auto bed = [=](double x, double y) {
@@ -53,7 +60,9 @@ int lake_at_rest(const Options& o) {
   };
   const terrain::Terrain t = test_support::shaped_terrain(15, 15, cell, bed);
   std::string chosen;
-  auto solver = make_solver(o, t, test_support::test_config(s, 0.6), chosen);
+  sph::SphConfig cfg = test_support::test_config(s, 0.6);
+  if (o.alpha >= 0) cfg.artificial_viscosity = o.alpha;
+  auto solver = make_solver(o, t, cfg, chosen);
   const double level = 0.7;
   solver->add_particles(test_support::fill_lattice(t, solver->datum(), s, level, 0, 3, 0, 3));
   const auto n0 = solver->particle_count();
@@ -102,12 +111,12 @@ int lake_at_rest(const Options& o) {
 /// Dam break in a quasi-2-D channel 5 m long and 0.1 m wide: H = 0.3 m behind a dam at 0.6 m, dry
 /// downstream or water h1 deep. Records the depth per 10 cm bin (particle volume over bin area).
 int dam_break(const Options& o, bool wet) {
-  const double s = o.full ? 0.01 : 0.02;
+  const double s = spacing_of(o, 0.02, 0.01);
   const double H = 0.3, dam = 0.6, h1 = wet ? 0.08 : 0.0, width = 0.1, bin = 0.1;
   const terrain::Terrain t = test_support::shaped_terrain(100, 2, 0.05, [](double, double) { return 50.0; });
   sph::SphConfig cfg = test_support::test_config(s, H);
   cfg.expected_speed_m_s = 2.0 * std::sqrt(9.81 * H);
-  cfg.artificial_viscosity = 0.001;  // the analytic solutions are inviscid
+  cfg.artificial_viscosity = o.alpha >= 0 ? o.alpha : 0.001;  // the analytic solutions are inviscid
   std::string chosen;
   auto solver = make_solver(o, t, cfg, chosen);
   sph::ParticleBatch fill = test_support::fill_lattice(t, solver->datum(), s, H, 0, dam, 0, width);
@@ -149,10 +158,16 @@ int main(int argc, char** argv) {
     else if (a + 1 < argc && arg == "--case") o.case_name = argv[++a];
     else if (a + 1 < argc && arg == "--out") o.out = argv[++a];
     else if (a + 1 < argc && arg == "--backend") o.backend = argv[++a];
+    else if (a + 1 < argc && arg == "--spacing") o.spacing = std::atof(argv[++a]);
+    else if (a + 1 < argc && arg == "--alpha") o.alpha = std::atof(argv[++a]);
     else {
-      std::fprintf(stderr, "validate_sph: unknown argument '%s' (expected --case NAME --out DIR [--full] [--backend cpu|cuda])\n", arg.c_str());
+      std::fprintf(stderr, "validate_sph: unknown argument '%s' (expected --case NAME --out DIR [--full] [--backend cpu|cuda] [--spacing S] [--alpha A])\n", arg.c_str());
       return 2;
     }
+  }
+  if (o.spacing < 0 || !std::isfinite(o.spacing)) {
+    std::fprintf(stderr, "validate_sph: --spacing %g: expected a spacing > 0 m\n", o.spacing);
+    return 2;
   }
   if (o.out.empty()) {
     std::fprintf(stderr, "validate_sph: --out DIR is required\n");

@@ -24,6 +24,7 @@ void FrameBuilder::capture(pipeline::Coupling& run, const carpet::Carpet& carpet
     m_drop_xyz.reserve(d.x.size() * 3);
     m_drop_velocity.reserve(d.x.size() * 3);
     for (std::size_t i = 0; i < d.x.size(); ++i) {
+      if (i < d.carried.size() && d.carried[i] == 0) continue;  // a drop that carries no water (no storm now) is not rain
       const Eigen::Vector3f w = m_renderer.world(d.x[i], d.y[i], d.z[i]);
       m_drop_xyz.insert(m_drop_xyz.end(), {w.x(), w.y(), w.z()});
       m_drop_velocity.insert(m_drop_velocity.end(),
