@@ -116,7 +116,9 @@ int dam_break(const Options& o, bool wet) {
   const terrain::Terrain t = test_support::shaped_terrain(100, 2, 0.05, [](double, double) { return 50.0; });
   sph::SphConfig cfg = test_support::test_config(s, H);
   cfg.expected_speed_m_s = 2.0 * std::sqrt(9.81 * H);
-  cfg.artificial_viscosity = o.alpha >= 0 ? o.alpha : 0.001;  // the analytic solutions are inviscid
+  // The tool's own artificial viscosity (alpha = 0.05): with alpha = 0.001 ("inviscid", as the analytic
+  // solutions are) the fronts got worse as s shrank (docs/VALIDATION.md, the convergence series).
+  if (o.alpha >= 0) cfg.artificial_viscosity = o.alpha;
   std::string chosen;
   auto solver = make_solver(o, t, cfg, chosen);
   sph::ParticleBatch fill = test_support::fill_lattice(t, solver->datum(), s, H, 0, dam, 0, width);
