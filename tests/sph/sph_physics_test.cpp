@@ -146,7 +146,10 @@ TEST(SphDamBreak, FrontFollowsRitterOnAFlatDryBed) {
   const terrain::Terrain t = shaped_terrain(100, 2, 0.05, [](double, double) { return 50.0; });
   sph::SphConfig cfg = test_config(s, depth);
   cfg.expected_speed_m_s = 2.0 * std::sqrt(9.81 * depth);
-  cfg.artificial_viscosity = 0.001;  // Ritter's solution is inviscid
+  // Ritter's solution is inviscid: this test checks the near-inviscid limit at s = 0.02 m, where it
+  // still holds (the tip within 10 %). At finer s that limit loses the particles' order, and the
+  // validation case runs the default 0.05 instead (docs/VALIDATION.md); at 0.05 the tip lags by 33 %.
+  cfg.artificial_viscosity = 0.001;
   auto solver = sph::make_cpu_solver(t, cfg);
   solver->add_particles(fill_lattice(t, solver->datum(), s, depth, 0, dam, 0, 0.1));
   const double c0 = std::sqrt(9.81 * depth);
@@ -303,4 +306,29 @@ TEST(SphDeterminism, SameSceneGivesIdenticalParticlesOnAnyThreadCount) {
   EXPECT_EQ(a.particles.vx, b.particles.vx);
   EXPECT_EQ(a.particles.x, c.particles.x);
   EXPECT_EQ(a.particles.vz, c.particles.vz);
+}
+
+TEST(SphNeighbourGrid, CellsOfHalfHGiveTheSameFlowAsCellsOfH) {
+  // The grid's cell size is a speed knob: the neighbours are the same, only the order of the sums
+  // (so the rounding) changes. The dam break's front by volume must agree within 3 %.
+  const double s = 0.02, depth = 0.3, dam = 0.6, when = 0.6;
+  const terrain::Terrain t = shaped_terrain(100, 2, 0.05, [](double, double) { return 50.0; });
+  double fronts[2];
+  for (int cells = 1; cells <= 2; ++cells) {
+    sph::SphConfig cfg = test_config(s, depth);
+    cfg.expected_speed_m_s = 2.0 * std::sqrt(9.81 * depth);
+    cfg.neighbour_cells_per_h = cells;
+    auto solver = sph::make_cpu_solver(t, cfg);
+    solver->add_particles(fill_lattice(t, solver->datum(), s, depth, 0, dam, 0, 0.1));
+    const auto n0 = solver->particle_count();
+    run_solver(*solver, when);
+    EXPECT_EQ(solver->particle_count(), n0);
+    const test_support::RitterFront exact = test_support::ritter_front(0.2, depth, when, dam);
+    fronts[cells - 1] = test_support::volume_front(solver->read_particles(), s, 0.1, exact.volume_per_width) - dam;
+  }
+  std::printf("front by volume at %.1f s: %.4f m (cells of h), %.4f m (cells of h/2)\n", when, fronts[0], fronts[1]);
+  EXPECT_NEAR(fronts[1], fronts[0], 0.03 * fronts[0]);
+  sph::SphConfig bad = test_config(s, depth);
+  bad.neighbour_cells_per_h = 4;
+  EXPECT_THROW((void)sph::make_sph_run(bad), ConfigError);
 }
