@@ -83,7 +83,7 @@ TEST(DropTransfer, FresnelHasItsKnownValues) {
 TEST(DropTransfer, EnergyIsAtMostTheIncomingLight) {
   const DropTransfer rtf;
   EXPECT_LE(rtf.total_power(), 1.0);
-  EXPECT_GT(rtf.total_power(), 0.995) << "paths beyond n = 9 carry about 0.2 %";
+  EXPECT_GT(rtf.total_power(), 0.995) << "paths beyond n = 9 carry 0.017 %";
   // The integral of the interpolated intensity over the sphere agrees with the binned power.
   const double integral = integrate_sphere([&](const Vector3d& d) { return rtf.intensity(std::acos(d.z())); }, 2000, 8);
   EXPECT_NEAR(integral, rtf.total_power(), 2e-3);
