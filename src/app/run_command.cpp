@@ -217,7 +217,7 @@ RunSetup set_up_run(const RunArgs& args) {
   run.set_hand_off(backends::make_hand_off(terrain, run.rain(), run.sph(), &carpet));
   if (storm_depth_m > 0) {
     const double storm_depth = storm_depth_m;
-    const double particle_depth = physics::to_m3(run.sph().run().particle_volume) / (terrain.dx * terrain.dy);
+    const double particle_depth = physics::to_m3(sph_run.particle_volume) / (terrain.dx * terrain.dy);
     if (storm_depth < particle_depth)
       std::cerr << fmt::format("rainflood: warning: the storm's {:.1f} mm make less than one particle per DEM cell (one particle = "
                                "{:.1f} mm over a cell); water collects only where rain runs together. A smaller sph.spacing_m "
@@ -228,8 +228,8 @@ RunSetup set_up_run(const RunArgs& args) {
             << carpet.backend_name() << "; hand-off on the " << run.hand_off().where() << "\n";
   std::cerr << fmt::format("rainflood: particle spacing s = {:.3f} m (V = {:.4g} m3), h = {:.3f} m, c = {:.1f} m/s, "
                            "carpet {} x {} cells of {:.3f} m\n",
-                           run.sph().run().spacing_m, physics::to_m3(run.sph().run().particle_volume), run.sph().run().params.kernel.h,
-                           run.sph().run().sound_speed_m_s, carpet.nx(), carpet.ny(), carpet.cell_dx());
+                           sph_run.spacing_m, physics::to_m3(sph_run.particle_volume), sph_run.params.kernel.h,
+                           sph_run.sound_speed_m_s, carpet.nx(), carpet.ny(), carpet.cell_dx());
 
   return setup;
 }

@@ -56,9 +56,7 @@ void FrameBuilder::capture(pipeline::Coupling& run, const carpet::Carpet& carpet
         return t.elevation.at(i, j) + (std::isfinite(depth) && depth > 0 ? depth : 0.0f);
       };
       const double ex = m_renderer.options().vertical_exaggeration;
-      const double gx = (surface(cx + 1, cy) - surface(cx - 1, cy)) * ex / (2 * t.dx);
-      const double gy = -(surface(cx, cy + 1) - surface(cx, cy - 1)) * ex / (2 * t.dy);
-      const Eigen::Vector3d n = Eigen::Vector3d(-gx, -gy, 1).normalized();
+      const Eigen::Vector3d n = height_field_normal(surface, cx, cy, ex / t.dx, ex / t.dy);
       const double slope_deg = std::acos(n.z()) * 180 / std::numbers::pi;
       m_splashes.push_back({m_renderer.world(x, y, surface(cx, cy)), n.cast<float>(), splash_category(slope_deg), frame});
     }

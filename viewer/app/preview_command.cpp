@@ -21,8 +21,6 @@
 
 namespace rainflood::app {
 
-void check_viewer_args(const ViewArgs& a, bool preview);
-
 namespace {
 
 struct Input {

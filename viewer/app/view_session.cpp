@@ -3,9 +3,29 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <filesystem>
 
+#include "core/error.hpp"
 #include "viewer/gl/gl.hpp"
 #include "viewer/shading/environment.hpp"
+
+namespace rainflood::app {
+
+void check_viewer_args(const ViewArgs& a, bool preview) {
+  if (a.frames < (preview ? 0 : 1))
+    throw ConfigError(fmt::format("--frames {}: expected at least {}", a.frames, preview ? "0 (until the window closes)" : "1"));
+  if (a.every < 1) throw ConfigError(fmt::format("--every {}: expected at least 1 coupled step per frame", a.every));
+  if (a.width < 16 || a.width > 8192 || a.height < 16 || a.height > 8192)
+    throw ConfigError(fmt::format("--width {} --height {}: expected 16 to 8192 pixels each", a.width, a.height));
+  if (!(a.exaggeration > 0) || a.exaggeration > 100) throw ConfigError(fmt::format("--exaggeration {}: expected 0 < e <= 100", a.exaggeration));
+  if (!(a.drop_scale > 0)) throw ConfigError(fmt::format("--drop-scale {}: expected > 0", a.drop_scale));
+  if (!(a.elevation_deg >= 2 && a.elevation_deg <= 89)) throw ConfigError(fmt::format("--elevation {}: expected 2 to 89 degrees", a.elevation_deg));
+  if (!a.environment.empty() && !std::filesystem::is_regular_file(a.environment))
+    throw ConfigError("--environment " + a.environment + ": no such file; expected an equirectangular PNG");
+  if (a.distance_m < 0) throw ConfigError(fmt::format("--distance {}: expected >= 0 m (0 = frame the DEM)", a.distance_m));
+}
+
+}  // namespace rainflood::app
 
 namespace rainflood::viewer {
 

@@ -10,6 +10,14 @@
 #include "viewer/app/frame_builder.hpp"
 #include "viewer/gl/scene_renderer.hpp"
 
+namespace rainflood::app {
+
+/// Throws ConfigError (one line naming the option) for options out of range; preview allows
+/// --frames 0 (until the window closes).
+void check_viewer_args(const ViewArgs& a, bool preview);
+
+}  // namespace rainflood::app
+
 namespace rainflood::viewer {
 
 class ViewSession {

@@ -45,16 +45,15 @@ void main() {
   colour = to_screen(env(d), 1.0);
 })";
 
-// The terrain and the water: grid meshes of position, normal and one value (height 0..1, or depth [m]).
-constexpr const char* k_mesh_vs = R"(#version 330 core
+// The terrain: a grid mesh of position, normal and height (0..1 over the DEM's range).
+constexpr const char* k_terrain_vs = R"(#version 330 core
 layout(location = 0) in vec3 pos;
 layout(location = 1) in vec3 normal;
-layout(location = 2) in float value;
+layout(location = 2) in float height01;
 uniform mat4 vp;
-out vec3 wpos;
 out vec3 n;
 out float h;
-void main() { wpos = pos; n = normal; h = value; gl_Position = vp * vec4(pos, 1.0); })";
+void main() { n = normal; h = height01; gl_Position = vp * vec4(pos, 1.0); })";
 constexpr const char* k_terrain_fs = R"(
 in vec3 n;
 in float h;
@@ -146,7 +145,16 @@ void main() {
   colour = to_screen(vec3(0.15, 0.35, 0.75) * shade, 1.0);
 })";
 
-constexpr const char* k_rain_vs = R"(#version 330 core
+// Shared by the rain and splash vertex shaders: the unit vector across a strip along `axis` at `p`
+// that faces the eye (east when the eye lies on the axis).
+constexpr const char* k_strip_common = R"(#version 330 core
+vec3 facing_side(vec3 axis, vec3 p, vec3 eye) {
+  vec3 side = cross(axis, p - eye);
+  return length(side) > 1e-8 ? normalize(side) : vec3(1.0, 0.0, 0.0);
+}
+)";
+
+constexpr const char* k_rain_vs = R"(
 layout(location = 0) in vec2 corner;     // x across -1..1, y along 0..1
 layout(location = 1) in vec3 drop_pos;   // per drop
 layout(location = 2) in vec3 drop_vel;
@@ -161,8 +169,7 @@ void main() {
   float speed = length(drop_vel);
   vec3 axis = speed > 1e-4 ? drop_vel / speed : vec3(0.0, 0.0, -1.0);
   float len = max(speed * exposure, width);
-  vec3 side = cross(axis, drop_pos - eye);
-  side = length(side) > 1e-8 ? normalize(side) : vec3(1.0, 0.0, 0.0);
+  vec3 side = facing_side(axis, drop_pos, eye);
   vec3 p = drop_pos - axis * (corner.y * len) + side * (corner.x * 0.5 * width);
   uv = vec2(corner.x * 0.5 + 0.5, corner.y);
   view_dir = p - eye;
@@ -199,7 +206,7 @@ void main() {
   colour = to_screen(radiance, a);
 })";
 
-constexpr const char* k_splash_vs = R"(#version 330 core
+constexpr const char* k_splash_vs = R"(
 layout(location = 0) in vec2 corner;        // x -1..1, y 0..1
 layout(location = 1) in vec3 splash_pos;
 layout(location = 2) in vec3 splash_normal;
@@ -210,8 +217,7 @@ uniform float size;
 out vec3 tex;
 void main() {
   vec3 up = normalize(splash_normal);
-  vec3 side = cross(up, splash_pos - eye);
-  side = length(side) > 1e-8 ? normalize(side) : vec3(1.0, 0.0, 0.0);
+  vec3 side = facing_side(up, splash_pos, eye);
   vec3 p = splash_pos + side * (corner.x * size) + up * (corner.y * size);
   tex = vec3(corner.x * 0.5 + 0.5, corner.y, splash_layer.x * 6.0 + splash_layer.y);
   gl_Position = vp * vec4(p, 1.0);
@@ -256,9 +262,10 @@ GLuint compile(GLenum type, const std::string& source, const char* name) {
   return s;
 }
 
-GLuint program(const char* vs, const char* fs, const char* name, bool fs_common = true) {
+/// vs_prefix: prepended to the vertex shader (it then carries the #version line).
+GLuint program(const char* vs, const char* fs, const char* name, bool fs_common = true, const char* vs_prefix = "") {
   const GLuint p = glCreateProgram();
-  const GLuint v = compile(GL_VERTEX_SHADER, vs, name);
+  const GLuint v = compile(GL_VERTEX_SHADER, std::string(vs_prefix) + vs, name);
   const GLuint f = compile(GL_FRAGMENT_SHADER, fs_common ? std::string(k_common) + fs : std::string(fs), name);
   glAttachShader(p, v);
   glAttachShader(p, f);
@@ -309,18 +316,22 @@ SceneRenderer::SceneRenderer(const terrain::Terrain& terrain, const EnvironmentM
     : m_terrain(terrain), m_options(options), m_gl(std::make_unique<Gl>()) {
   Gl& g = *m_gl;
   g.sky = program(k_sky_vs, k_sky_fs, "sky");
-  g.terrain = program(k_mesh_vs, k_terrain_fs, "terrain");
+  g.terrain = program(k_terrain_vs, k_terrain_fs, "terrain");
   g.water = program(k_water_vs, k_water_fs, "water");
   g.particles = program(k_particle_vs, k_particle_fs, "particles");
-  g.rain = program(k_rain_vs, k_rain_fs, "rain");
-  g.splash = program(k_splash_vs, k_splash_fs, "splash");
+  g.rain = program(k_rain_vs, k_rain_fs, "rain", true, k_strip_common);
+  g.splash = program(k_splash_vs, k_splash_fs, "splash", true, k_strip_common);
   g.overlay = program(k_overlay_vs, k_overlay_fs, "overlay", false);
   glGenVertexArrays(1, &g.empty_vao);
 
-  float lo = INFINITY;
+  float lo = INFINITY, hi = -INFINITY;
   for (std::size_t c = 0; c < terrain.elevation.data.size(); ++c)
-    if (terrain.valid.data[c]) lo = std::min(lo, terrain.elevation.data[c]);
+    if (terrain.valid.data[c]) {
+      lo = std::min(lo, terrain.elevation.data[c]);
+      hi = std::max(hi, terrain.elevation.data[c]);
+    }
   m_base = std::isfinite(lo) ? lo : 0.0f;
+  m_top = std::isfinite(hi) ? hi : m_base;
   m_stride = std::max(1, static_cast<int>(std::ceil(static_cast<double>(std::max(terrain.nx(), terrain.ny())) / std::max(2, options.max_mesh_side))));
   build_terrain();
 
@@ -401,11 +412,8 @@ Eigen::Vector3f SceneRenderer::world(double x_east, double y_south, double eleva
 }
 
 Eigen::Vector3d SceneRenderer::centre() const {
-  float hi = -INFINITY;
-  for (std::size_t c = 0; c < m_terrain.elevation.data.size(); ++c)
-    if (m_terrain.valid.data[c]) hi = std::max(hi, m_terrain.elevation.data[c]);
   return {0.5 * m_terrain.dx * m_terrain.nx(), 0.5 * m_terrain.dy * m_terrain.ny(),
-          0.5 * (std::isfinite(hi) ? hi - m_base : 0.0f) * m_options.vertical_exaggeration};
+          0.5 * (m_top - m_base) * m_options.vertical_exaggeration};
 }
 
 double SceneRenderer::radius() const { return 0.5 * std::hypot(m_terrain.dx * m_terrain.nx(), m_terrain.dy * m_terrain.ny()); }
@@ -421,33 +429,6 @@ void SceneRenderer::set_environment(const EnvironmentMap& environment) {
 }
 
 namespace {
-/// The grid meshes' vertex layout: position (3), normal (3), one scalar (height or depth), in the bound buffer.
-void mesh_attributes() {
-  for (GLuint a = 0; a < 3; ++a) glEnableVertexAttribArray(a);
-  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 7 * sizeof(float), nullptr);
-  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 7 * sizeof(float), reinterpret_cast<void*>(3 * sizeof(float)));
-  glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, 7 * sizeof(float), reinterpret_cast<void*>(6 * sizeof(float)));
-}
-
-/// The world normal of a height field z(i, j) on mesh vertices (rows run south: north = -row), with
-/// scale_x = exaggeration / vertex spacing east, scale_y the same north.
-template <class Z>
-Eigen::Vector3d surface_normal(const Z& z, int i, int j, double scale_x, double scale_y) {
-  const double gx = (z(i + 1, j) - z(i - 1, j)) * 0.5 * scale_x;
-  const double gy = -(z(i, j + 1) - z(i, j - 1)) * 0.5 * scale_y;
-  return Eigen::Vector3d(-gx, -gy, 1).normalized();
-}
-
-void put_vertex(float* p, const Eigen::Vector3f& w, const Eigen::Vector3d& n, float value) {
-  p[0] = w.x();
-  p[1] = w.y();
-  p[2] = w.z();
-  p[3] = static_cast<float>(n.x());
-  p[4] = static_cast<float>(n.y());
-  p[5] = static_cast<float>(n.z());
-  p[6] = value;
-}
-
 /// Vertices of a decimated grid mesh: per vertex position, normal and one scalar (7 floats).
 struct MeshBuilder {
   const terrain::Terrain& t;
@@ -464,10 +445,7 @@ void SceneRenderer::build_terrain() {
   g.mesh_nx = mx;
   g.mesh_ny = my;
   const MeshBuilder mb{t, m_stride, mx, my};
-  float hi = -INFINITY;
-  for (std::size_t c = 0; c < t.elevation.data.size(); ++c)
-    if (t.valid.data[c]) hi = std::max(hi, t.elevation.data[c]);
-  const float span = std::isfinite(hi) && hi > m_base ? hi - m_base : 1.0f;
+  const float span = m_top > m_base ? m_top - m_base : 1.0f;
   auto elev = [&](int i, int j) { return t.elevation.at(mb.cell_x(std::clamp(i, 0, mx - 1)), mb.cell_y(std::clamp(j, 0, my - 1))); };
   std::vector<float> v(static_cast<std::size_t>(mx) * my * 7);
   const double sx = t.dx * m_stride, sy = t.dy * m_stride, ex = m_options.vertical_exaggeration;
@@ -476,8 +454,14 @@ void SceneRenderer::build_terrain() {
       float* p = v.data() + (static_cast<std::size_t>(j) * mx + i) * 7;
       const int cx = mb.cell_x(i), cy = mb.cell_y(j);
       const Eigen::Vector3f w = world((cx + 0.5) * t.dx, (cy + 0.5) * t.dy, t.elevation.at(cx, cy));
-      // Normal in the world frame: rows run south, so d/dy_north = -d/drow.
-      put_vertex(p, w, surface_normal(elev, i, j, ex / sx, ex / sy), (t.elevation.at(cx, cy) - m_base) / span);
+      const Eigen::Vector3f n = height_field_normal(elev, i, j, ex / sx, ex / sy).cast<float>();
+      p[0] = w.x();
+      p[1] = w.y();
+      p[2] = w.z();
+      p[3] = n.x();
+      p[4] = n.y();
+      p[5] = n.z();
+      p[6] = (t.elevation.at(cx, cy) - m_base) / span;
     }
   std::vector<unsigned> idx;
   idx.reserve(static_cast<std::size_t>(mx) * my * 6);
@@ -498,7 +482,11 @@ void SceneRenderer::build_terrain() {
   glGenBuffers(1, &g.mesh_ibo);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.mesh_ibo);
   glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(idx.size() * sizeof(unsigned)), idx.data(), GL_STATIC_DRAW);
-  mesh_attributes();
+  // Per vertex: position (3), normal (3), height 0..1 (1).
+  for (GLuint a = 0; a < 3; ++a) glEnableVertexAttribArray(a);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 7 * sizeof(float), nullptr);
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 7 * sizeof(float), reinterpret_cast<void*>(3 * sizeof(float)));
+  glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, 7 * sizeof(float), reinterpret_cast<void*>(6 * sizeof(float)));
   // The water shares the index buffer; its vertices are (world x, y, column, row), fixed, and the bed's
   // world z is a texture: the vertex shader adds the depth texture of each frame.
   std::vector<float> wv(static_cast<std::size_t>(mx) * my * 4), bed(static_cast<std::size_t>(mx) * my);

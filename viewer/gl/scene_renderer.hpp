@@ -53,6 +53,16 @@ struct FrameData {
   std::string overlay;                                ///< text in the top-left corner; empty = none
 };
 
+/// The unit world normal of a height field z(i, j) [m] on a grid whose rows run south, by central
+/// differences at (i, j); scale_x = vertical exaggeration / grid spacing east [1/m], scale_y the same
+/// north. z must accept the neighbours' indices (clamp them at the edges).
+template <class Z>
+Eigen::Vector3d height_field_normal(const Z& z, int i, int j, double scale_x, double scale_y) {
+  const double gx = (z(i + 1, j) - z(i - 1, j)) * 0.5 * scale_x;
+  const double gy = -(z(i, j + 1) - z(i, j - 1)) * 0.5 * scale_y;  // north = -row
+  return Eigen::Vector3d(-gx, -gy, 1).normalized();
+}
+
 class SceneRenderer {
 public:
   SceneRenderer(const terrain::Terrain& terrain, const EnvironmentMap& environment, const RenderOptions& options);
@@ -83,7 +93,8 @@ private:
   RenderOptions m_options;
   DropTransfer m_rtf;
   ShColour m_env_sh;
-  float m_base = 0;
+  float m_base = 0;  ///< lowest valid elevation [m]: world z = 0
+  float m_top = 0;   ///< highest valid elevation [m]
   int m_stride = 1;
   std::unique_ptr<Gl> m_gl;
 };
