@@ -74,13 +74,15 @@ __global__ void fill_kernel(unsigned* a, std::int64_t n, unsigned v) {
 }
 
 __global__ void column_top_kernel(const float* x, const float* y, const float* z, std::int64_t n, float half, int nx, int ny, float dx,
-                                  float dy, unsigned* top) {
+                                  float dy, unsigned* top, unsigned* count) {
   for (std::int64_t i = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x; i < n; i += gridDim.x * static_cast<std::int64_t>(blockDim.x)) {
     int cx = static_cast<int>(floorf(x[i] / dx));
     int cy = static_cast<int>(floorf(y[i] / dy));
     cx = cx < 0 ? 0 : (cx >= nx ? nx - 1 : cx);
     cy = cy < 0 ? 0 : (cy >= ny ? ny - 1 : cy);
-    atomicMax(top + static_cast<std::int64_t>(cy) * nx + cx, physics::ordered_bits(z[i] + half));
+    const std::int64_t c = static_cast<std::int64_t>(cy) * nx + cx;
+    atomicMax(top + c, physics::ordered_bits(z[i] + half));
+    atomicAdd(count + c, 1u);  // integers: the same sum in any order
   }
 }
 
@@ -191,6 +193,7 @@ public:
     m_profile = std::make_unique<PhaseProfile>(m_stream);
     m_top_bits.resize(bed.size());
     m_top.resize(bed.size());
+    m_column_count.resize(bed.size());
     m_stats.resize(4);
     RAINFLOOD_CUDA_CHECK(cudaStreamSynchronize(m_stream));
   }
@@ -235,6 +238,12 @@ public:
     for (int k = 0; k < 6; ++k) {
       grow(*m_state[k], n, static_cast<std::size_t>(m_n), m_stream);
       RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(m_state[k]->get() + m_n, host[k]->data(), add * sizeof(float), cudaMemcpyHostToDevice, m_stream));
+    }
+    // Density and pressure of the new particles read 0 until the next step, as on the CPU: a snapshot
+    // taken before it (read_particles) must find them allocated.
+    for (auto* d : {&m_rho, &m_p}) {
+      grow(*d, n, static_cast<std::size_t>(m_n), m_stream);
+      RAINFLOOD_CUDA_CHECK(cudaMemsetAsync(d->get() + m_n, 0, add * sizeof(float), m_stream));
     }
     m_n = static_cast<std::int64_t>(n);
     RAINFLOOD_CUDA_CHECK(cudaStreamSynchronize(m_stream));
@@ -352,7 +361,9 @@ private:
     return {m_x.get(), m_y.get(), m_z.get(), m_vx.get(), m_vy.get(), m_vz.get(), m_rho.get(), m_p.get(),
             m_ax.get(), m_ay.get(), m_az.get(), m_l.get(), m_inv_rho.get(), m_p_rho2.get(), m_n};
   }
-  physics::BedView bed_view() { return {m_bed.get(), m_valid.get(), m_top.get(), m_nx, m_ny, m_dx, m_dy}; }
+  physics::BedView bed_view() {
+    return {m_bed.get(), m_valid.get(), m_top.get(), m_nx, m_ny, m_dx, m_dy, reinterpret_cast<const std::uint32_t*>(m_column_count.get())};
+  }
 
   void save() {
     for (int k = 0; k < 6; ++k) {
@@ -405,9 +416,11 @@ private:
     const unsigned empty = physics::ordered_bits(-std::numeric_limits<float>::infinity());
     fill_kernel<<<blocks_for(cells), k_block, 0, m_stream>>>(m_top_bits.get(), cells, empty);
     RAINFLOOD_CUDA_CHECK_LAUNCH("fill_kernel");
+    fill_kernel<<<blocks_for(cells), k_block, 0, m_stream>>>(m_column_count.get(), cells, 0u);
+    RAINFLOOD_CUDA_CHECK_LAUNCH("fill_kernel");
     if (m_n)
       column_top_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(m_x.get(), m_y.get(), m_z.get(), m_n, 0.5f * m_run.params.spacing, m_nx,
-                                                                    m_ny, m_dx, m_dy, m_top_bits.get());
+                                                                    m_ny, m_dx, m_dy, m_top_bits.get(), m_column_count.get());
     RAINFLOOD_CUDA_CHECK_LAUNCH("column_top_kernel");
     top_to_float_kernel<<<blocks_for(cells), k_block, 0, m_stream>>>(m_top_bits.get(), m_top.get(), cells);
     RAINFLOOD_CUDA_CHECK_LAUNCH("top_to_float_kernel");
@@ -489,6 +502,7 @@ private:
   DeviceBuffer<float> m_bed, m_top;
   DeviceBuffer<std::uint8_t> m_valid;
   DeviceBuffer<unsigned> m_top_bits, m_stats;
+  DeviceBuffer<unsigned> m_column_count;  ///< particles per terrain cell (the friction's depth)
   std::uint32_t m_mask = 0;
   std::int64_t m_outflow = 0;
   double m_max_speed = 0, m_max_accel = 0;

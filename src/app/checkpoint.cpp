@@ -9,7 +9,7 @@
 namespace rainflood::app {
 namespace {
 
-constexpr char k_magic[8] = {'R', 'F', 'C', 'K', '0', '0', '0', '1'};
+constexpr char k_magic[8] = {'R', 'F', 'C', 'K', '0', '0', '0', '2'};
 
 class Out {
 public:
@@ -95,11 +95,13 @@ void fields(IO& io, C& c) {
   io.pod(c.sph.max_acceleration);
   io.vec(c.inflow.remainder);
   io.vec(c.inflow.booked);
+  io.vec(c.inflow.births);
   io.pod(c.inflow.delivered);
   io.pod(c.inflow.time);
   io.pod(c.coupling.time);
   io.pod(c.coupling.births_step);
   io.pod(c.coupling.born);
+  io.pod(c.coupling.initial);
   io.grid(c.coupling.surface);
   io.vec(c.carpet);
   io.vec(c.maps);

@@ -138,6 +138,7 @@ struct BedView {
   int ny;
   float dx;  ///< [m]
   float dy;  ///< [m]
+  const std::uint32_t* column_count = nullptr;  ///< particles per cell (the friction's depth), or none
 };
 
 /// Bilinear bed height [m] at (x, y) through the cell centres, and its gradient (dz/dx, dz/dy).
@@ -343,8 +344,8 @@ enum class ParticleFate : int { Alive = 0, Left = 1, Failed = 2 };
 RAINFLOOD_HD inline bool is_finite(float v) { return v - v == 0.0f; }
 
 /// One leapfrog step of particle i (paper eqs. 13-14) with its acceleration already computed:
-/// v(t+dt/2) = v(t-dt/2) + a dt, Manning friction on the tangential velocity while in contact with the
-/// bed (implicit, so it can slow a particle to rest but never reverse it), r(t+dt) = r(t) + v dt, then
+/// v(t+dt/2) = v(t-dt/2) + a dt, Manning friction on the velocity tangential to the bed (implicit, so
+/// it can slow a particle to rest but never reverse it), r(t+dt) = r(t) + v dt, then
 /// reflection across the bed's tangent plane (normal velocity reversed and scaled by the restitution)
 /// and the domain's boundaries. Returns Left when the particle flowed out through an open boundary and
 /// Failed when its state is not finite or faster than the runaway speed.
@@ -357,7 +358,10 @@ RAINFLOOD_HD inline ParticleFate integrate_particle(const ParticleView& v, const
   float vy = v.vy[i] + v.ay[i] * dt;
   float vz = v.vz[i] + v.az[i] * dt;
 
-  // Bed friction, Manning: tau = rho g n^2 |u| u / d^(1/3) over the bottom layer of thickness s.
+  // Bed friction, Manning, as the shallow-water equations take it: the bed stress
+  // tau = rho g n^2 |u| u / d^(1/3) spread over the column's depth d, du/dt = -g n^2 |u| u / d^(4/3) for
+  // every particle of the column. (On the bottom layer alone, the upper layers outran it as s shrank:
+  // MacDonald's channel came out 4.8 cm shallow at s = 0.25 m, 0.4 cm at s = 0.5 m; 2026-12-14.)
   float gx = 0;
   float gy = 0;
   float zb = bed_height(b, x, y, gx, gy);
@@ -365,8 +369,7 @@ RAINFLOOD_HD inline ParticleFate integrate_particle(const ParticleView& v, const
   float nxb = -gx * inv_len;
   float nyb = -gy * inv_len;
   float nzb = inv_len;
-  const float gap0 = (z - zb - prm.contact_offset) * inv_len;
-  if (prm.manning_n > 0.0f && gap0 < 0.5f * prm.spacing) {
+  if (prm.manning_n > 0.0f) {
     const float vn = vx * nxb + vy * nyb + vz * nzb;
     const float tx = vx - vn * nxb;
     const float ty = vy - vn * nyb;
@@ -376,9 +379,17 @@ RAINFLOOD_HD inline ParticleFate integrate_particle(const ParticleView& v, const
     int cy = static_cast<int>(floorf(y / b.dy));
     cx = cx < 0 ? 0 : (cx >= b.nx ? b.nx - 1 : cx);
     cy = cy < 0 ? 0 : (cy >= b.ny ? b.ny - 1 : cy);
-    float depth = b.column_top[cy * b.nx + cx] - zb;
+    // The column's depth: the highest centre above the bed, or the cell's volume over its area where
+    // that is more (a full cell: the highest top of many columns stands out by its jitter, and the
+    // friction goes as d^(-4/3)), and at least s.
+    const int c = cy * b.nx + cx;
+    float depth = b.column_top[c] - 0.5f * prm.spacing - zb;
+    if (b.column_count) {
+      const float by_volume = static_cast<float>(b.column_count[c]) * prm.spacing * prm.spacing * prm.spacing / (b.dx * b.dy);
+      depth = depth > by_volume ? depth : by_volume;
+    }
     depth = depth > prm.spacing ? depth : prm.spacing;
-    const float rate = prm.gravity * prm.manning_n * prm.manning_n * speed_t / (cbrtf(depth) * prm.spacing);
+    const float rate = prm.gravity * prm.manning_n * prm.manning_n * speed_t / (cbrtf(depth) * depth);
     const float keep = 1.0f / (1.0f + rate * dt);
     vx = vn * nxb + tx * keep;
     vy = vn * nyb + ty * keep;

@@ -14,7 +14,7 @@ namespace {
 __extension__ typedef __int128 SignedTotal;
 SignedTotal signed_error(const WaterBalance& b) {
   const auto have = static_cast<SignedTotal>(b.held + b.matrix_remainder + b.inflow_remainder + b.outflow);
-  const auto given = static_cast<SignedTotal>(b.rain_delivered + b.inflow_delivered);
+  const auto given = static_cast<SignedTotal>(b.initial + b.rain_delivered + b.inflow_delivered);
   return have - given;
 }
 }  // namespace
@@ -67,8 +67,7 @@ void Coupling::catch_up() {
   ++m_births_step;
   m_last.births = m_hand_off->rain_births(m_seed, m_births_step);
   if (!m_inflows.sources().empty()) {
-    const core::Grid<float> top = m_sph->column_top();
-    const sph::BirthContext where{&m_bed, &top, m_sph->datum(), m_terrain.dx, m_terrain.dy, run.spacing_m, m_seed,
+    const sph::BirthContext where{&m_bed, &m_particles.get(), m_sph->datum(), m_terrain.dx, m_terrain.dy, run.spacing_m, m_seed,
                                   m_births_step};
     sph::ParticleBatch batch;
     m_inflows.advance(m_time, where, batch);
@@ -102,8 +101,15 @@ void Coupling::restore_state(const State& s) {
   m_time = s.time;
   m_births_step = s.births_step;
   m_born = s.born;
+  m_initial = s.initial;
   m_particles.invalidate();
   m_hand_off->restore_surface(s.surface);
+}
+
+void Coupling::add_initial_water(const sph::ParticleBatch& batch) {
+  m_sph->add_particles(batch);
+  m_initial += static_cast<physics::VolumeTotal>(batch.size()) * m_sph->run().particle_volume;
+  m_particles.invalidate();
 }
 
 WaterBalance Coupling::sph_side_balance() const {
@@ -111,6 +117,7 @@ WaterBalance Coupling::sph_side_balance() const {
   const physics::VolumeTotal v = m_sph->run().particle_volume;
   b.inflow_delivered = m_inflows.delivered();
   b.inflow_remainder = m_inflows.remainder();
+  b.initial = m_initial;
   b.held = static_cast<physics::VolumeTotal>(m_sph->particle_count()) * v;
   b.outflow = static_cast<physics::VolumeTotal>(m_sph->outflow_count()) * v;
   return b;

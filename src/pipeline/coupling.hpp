@@ -21,11 +21,12 @@ struct WaterBalance {
   physics::VolumeTotal rain_in_flight = 0;
   physics::VolumeTotal rain_outside = 0;      ///< fell outside the domain
   physics::VolumeTotal inflow_delivered = 0;
+  physics::VolumeTotal initial = 0;           ///< water placed before the run (add_initial_water)
   physics::VolumeTotal held = 0;              ///< particles x V
   physics::VolumeTotal matrix_remainder = 0;  ///< rain not yet a whole particle
   physics::VolumeTotal inflow_remainder = 0;
   physics::VolumeTotal outflow = 0;           ///< particles that left x V
-  /// (held + remainders + outflow) - (rain delivered + inflow delivered): zero when nothing is lost.
+  /// (held + remainders + outflow) - (initial + rain delivered + inflow delivered): zero when nothing is lost.
   [[nodiscard]] double error_m3() const;
   [[nodiscard]] bool closes() const;
 };
@@ -56,6 +57,9 @@ public:
   /// Advances the rain by dt [s] (dt <= rain->max_step(dt)), then brings the SPH up to the same time
   /// when its stable step demands it. Throws Error when the water balance does not close.
   CoupledStep step(double dt);
+  /// Places water present at the start (a river or a lake already there) and books it in the balance
+  /// as `initial`, so that the balance still closes exactly.
+  void add_initial_water(const sph::ParticleBatch& batch);
   [[nodiscard]] WaterBalance balance();
   [[nodiscard]] double time() const { return m_time; }
   [[nodiscard]] sph::Solver& sph() { return *m_sph; }
@@ -83,9 +87,10 @@ public:
     double time = 0;
     std::uint32_t births_step = 0;
     std::int64_t born = 0;
+    physics::VolumeTotal initial = 0;
     core::Grid<float> surface;
   };
-  [[nodiscard]] State save_state() { return {m_time, m_births_step, m_born, m_hand_off->surface()}; }
+  [[nodiscard]] State save_state() { return {m_time, m_births_step, m_born, m_initial, m_hand_off->surface()}; }
   void restore_state(const State& s);
   [[nodiscard]] sph::InflowSet& inflows_mutable() { return m_inflows; }
 
@@ -105,6 +110,7 @@ private:
   double m_time = 0;
   std::uint32_t m_births_step = 0;
   std::int64_t m_born = 0;
+  physics::VolumeTotal m_initial = 0;  ///< [counts] placed by add_initial_water
   CoupledStep m_last;
   bool m_time_stages = false;
 };

@@ -17,9 +17,4 @@ ParticleBatch place_births(const core::Grid<std::uint32_t>& births, const core::
                            const core::Grid<float>& column_top, double datum, double dx, double dy, double spacing,
                            std::uint64_t seed, std::uint32_t step);
 
-/// The same for `count` particles at a point (x, y) [m, local], spread over a disc of the cell size.
-void place_point_births(ParticleBatch& out, std::int64_t count, double x, double y, const core::Grid<float>& bed,
-                        const core::Grid<float>& column_top, double datum, double dx, double dy, double spacing,
-                        std::uint64_t seed, std::uint32_t step, std::uint32_t source);
-
 }  // namespace rainflood::sph

@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -84,6 +85,7 @@ public:
     m_dy = static_cast<float>(terrain.dy);
     m_top_bits.assign(m_bed.size(), 0);
     m_top.assign(m_bed.size(), -std::numeric_limits<float>::infinity());
+    m_count.assign(m_bed.size(), 0);
   }
 
   [[nodiscard]] std::string backend_name() const override {
@@ -199,7 +201,7 @@ private:
   }
 
   physics::BedView bed_view() const {
-    return {m_bed.data.data(), m_valid.data.data(), m_top.data(), m_bed.nx, m_bed.ny, m_dx, m_dy};
+    return {m_bed.data.data(), m_valid.data.data(), m_top.data(), m_bed.nx, m_bed.ny, m_dx, m_dy, m_count.data()};
   }
 
   void save() {
@@ -234,6 +236,7 @@ private:
     const auto n = static_cast<std::int64_t>(m_x.size());
     const std::uint32_t empty = physics::ordered_bits(-std::numeric_limits<float>::infinity());
     std::fill(m_top_bits.begin(), m_top_bits.end(), empty);
+    std::fill(m_count.begin(), m_count.end(), 0u);
     const float half = 0.5f * m_run.params.spacing;
     const int nx = m_bed.nx;
     const int ny = m_bed.ny;
@@ -242,7 +245,9 @@ private:
       const int cx = std::clamp(static_cast<int>(std::floor(m_x[i] / m_dx)), 0, nx - 1);
       const int cy = std::clamp(static_cast<int>(std::floor(m_y[i] / m_dy)), 0, ny - 1);
       const std::uint32_t mine = physics::ordered_bits(m_z[i] + half);
-      physics::atomic_max_ordered(m_top_bits[static_cast<std::size_t>(cy) * nx + cx], mine);
+      const std::size_t c = static_cast<std::size_t>(cy) * nx + cx;
+      physics::atomic_max_ordered(m_top_bits[c], mine);
+      std::atomic_ref<std::uint32_t>(m_count[c]).fetch_add(1u, std::memory_order_relaxed);
     }
 #pragma omp parallel for schedule(static)
     for (std::size_t c = 0; c < m_top.size(); ++c) m_top[c] = physics::from_ordered_bits(m_top_bits[c]);
@@ -327,6 +332,7 @@ private:
   std::vector<std::uint8_t> m_fate;
   std::vector<std::uint32_t> m_top_bits;
   std::vector<float> m_top;  ///< highest particle top per cell [m above datum], -inf = dry
+  std::vector<std::uint32_t> m_count;  ///< particles per cell
   ParticleBatch m_saved;
   NeighbourGrid m_grid;
   Failure m_failure;

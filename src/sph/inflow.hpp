@@ -44,8 +44,8 @@ struct InflowSource {
 
 /// Everything needed to place new particles.
 struct BirthContext {
-  const core::Grid<float>* bed;         ///< above datum [m]
-  const core::Grid<float>* column_top;  ///< absolute [m], NaN = dry
+  const core::Grid<float>* bed;  ///< above datum [m]
+  const ParticleBatch* water;    ///< the particles now (solver frame): the local water top at each slot
   double datum, dx, dy, spacing;
   std::uint64_t seed;
   std::uint32_t step;
@@ -59,6 +59,14 @@ public:
 
   /// Books the volume of [time(), t_end] and appends the whole particles it makes to `out`;
   /// the rest stays in each source's remainder.
+  ///
+  /// Where: each source owns a lattice of slots of spacing s, a strip one DEM cell wide along a line
+  /// source, a square one cell wide around a point source. Births take the slots in a fixed scrambled
+  /// order that goes on from one call to the next, so that a slot is used again only after the whole
+  /// lattice has been: a birth starts s above the highest particle within one slot of it (or on the
+  /// bed), and the particle born there last has had time to fall into the water. Taking the highest
+  /// particle of a whole DEM cell instead let births stack on the ones still falling, higher with every
+  /// step, once a source gave a cell a particle per step.
   void advance(double t_end, const BirthContext& where, ParticleBatch& out);
   [[nodiscard]] physics::VolumeTotal delivered() const { return m_delivered; }
   [[nodiscard]] physics::VolumeTotal remainder() const;
@@ -69,13 +77,15 @@ public:
   struct State {
     std::vector<physics::VolumeCount> remainder;
     std::vector<physics::VolumeTotal> booked;
+    std::vector<std::uint64_t> births;  ///< per source, since the start: the next slot in its order
     physics::VolumeTotal delivered = 0;
     double time = 0;
   };
-  [[nodiscard]] State save_state() const { return {m_remainder, m_booked, m_delivered, m_time}; }
+  [[nodiscard]] State save_state() const { return {m_remainder, m_booked, m_births, m_delivered, m_time}; }
   void restore_state(const State& s) {
     m_remainder = s.remainder;
     m_booked = s.booked;
+    m_births = s.births;
     m_delivered = s.delivered;
     m_time = s.time;
   }
@@ -84,6 +94,7 @@ private:
   std::vector<InflowSource> m_sources;
   std::vector<physics::VolumeCount> m_remainder;
   std::vector<physics::VolumeTotal> m_booked;  ///< counts booked per source, llround of the integral
+  std::vector<std::uint64_t> m_births;         ///< particles born per source
   physics::VolumeCount m_particle_volume = 1;
   physics::VolumeTotal m_delivered = 0;
   double m_time = 0;

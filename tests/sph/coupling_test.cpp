@@ -122,6 +122,38 @@ TEST(Coupling, InflowAndOpenEdgesKeepTheExactBalance) {
               physics::to_m3(b.inflow_remainder));
 }
 
+TEST(Coupling, StrongInflowBirthsLandInTheWaterInsteadOfStacking) {
+  // A point source giving its cell a particle every step. Births used to start above the highest
+  // particle of the whole DEM cell, the birth of the step before, still falling: the stack climbed by
+  // about s every step (2026-12-14: 54 m/s falls in the MacDonald channel). Now each birth takes the
+  // next slot of the source's lattice and starts on the water within that slot.
+  const terrain::Terrain t = shaped_terrain(3, 3, 1.0, [](double, double) { return 2.0; });
+  const double s = 0.1;
+  sph::SphConfig cfg = test_config(s, 0.1);
+  cfg.expected_speed_m_s = 1.0;
+  std::vector<sph::InflowSource> sources;
+  sources.push_back({"culvert", 1.5, 1.5, 1.5, 1.5, sph::Hydrograph({{0.0, 0.05}, {4.0, 0.0}}, rain::Interpolation::Step, "culvert")});
+  auto solver = sph::make_cpu_solver(t, cfg);
+  const auto volume = solver->run().particle_volume;
+  pipeline::Coupling run(t, nullptr, std::move(solver), sph::InflowSet(std::move(sources), volume), 5);
+  float highest = 0, fastest = 0;
+  while (run.time() < 4.0 - 1e-9) {
+    (void)run.step(0.02);  // 0.05 m^3/s = 50 particles/s: one per step
+    for (std::size_t i = 0; i < run.particles().size(); ++i) {
+      const auto& p = run.particles();
+      highest = std::max(highest, p.z[i]);
+      fastest = std::max(fastest, std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]));
+    }
+  }
+  const pipeline::WaterBalance b = run.balance();
+  EXPECT_TRUE(b.closes());
+  EXPECT_EQ(run.sph().particle_count(), 200);
+  // 0.2 m^3 over 9 m^2 is 2.2 cm of water: nothing should start or fly more than a few s above it.
+  std::printf("strong inflow: highest particle %.3f m above the bed, fastest %.2f m/s\n", highest, fastest);
+  EXPECT_LT(highest, 5 * s);
+  EXPECT_LT(fastest, std::sqrt(2 * 9.81 * 5 * s));
+}
+
 TEST(Coupling, SphIsSubSteppedOrWaitsAsItsStableStepDemands) {
   const terrain::Terrain t = shaped_terrain(8, 8, 0.5, [](double, double) { return 1.0; });
   rain::Storm storm;

@@ -53,6 +53,31 @@ struct DamBreakPair {
 
 }  // namespace
 
+TEST(SphGpuParity, ParticlesReadBeforeTheFirstStepAreTheOnesAdded) {
+  // A coupled run with initial water reads the particles (for the inflow births) before any step:
+  // the CUDA backend failed there (2026-12-14, density not yet allocated). New particles read
+  // density and pressure 0 until the next step on both backends.
+  DamBreakPair scene;
+  SKIP_WITHOUT_GPU(scene.gpu);
+  const auto a = scene.cpu->read_particles(), b = scene.gpu->read_particles();
+  ASSERT_EQ(a.particles.size(), b.particles.size());
+  EXPECT_EQ(a.particles.x, b.particles.x);
+  EXPECT_EQ(a.particles.z, b.particles.z);
+  EXPECT_EQ(a.density, b.density);
+  EXPECT_EQ(b.density, std::vector<float>(b.particles.size(), 0.0f));
+  // And again after a step and more particles: the first ones' density is kept, the new ones' is 0.
+  scene.cpu->step(1e-4);
+  scene.gpu->step(1e-4);
+  sph::ParticleBatch more;
+  more.push(4.0f, 0.05f, 0.2f);
+  scene.cpu->add_particles(more);
+  scene.gpu->add_particles(more);
+  const auto c = scene.cpu->read_particles(), d = scene.gpu->read_particles();
+  EXPECT_EQ(c.density, d.density);
+  EXPECT_EQ(d.density.back(), 0.0f);
+  EXPECT_GT(d.density.front(), 500.0f);
+}
+
 TEST(SphGpuParity, DamBreakStepsAreBitwiseIdenticalToTheCpu) {
   // The same physics code, the same stable sort, no fused multiply-add on either side, IEEE division
   // and roots: the two backends should agree bit for bit, step after step.

@@ -209,6 +209,38 @@ TEST(SphFriction, ManningSlowsASlidingParticleAsTheAnalyticDecayAndNeverReverses
   }
 }
 
+TEST(SphFriction, ASlidingSheetSlowsAsTheShallowWaterFrictionAtAnySpacing) {
+  // A sheet 0.4 m deep sliding at 1 m/s over a flat bed: away from its ends, nothing but the bed
+  // stress acts, and the shallow-water equations give du/dt = -g n^2 u^2 / d^(4/3) for the depth
+  // mean, u(t) = u0 / (1 + k u0 t). It must not depend on how many layers of particles the sheet has
+  // (friction on the bottom layer alone, 2026-12-13, made it depend on s).
+  const double depth = 0.4, n = 0.1, u0 = 1.0, when = 0.4;
+  const double k = 9.81 * n * n / std::pow(depth, 4.0 / 3.0);
+  const double expected = u0 / (1.0 + k * u0 * when);
+  for (const double s : {0.1, 0.05}) {
+    const terrain::Terrain t = shaped_terrain(20, 5, 0.25, [](double, double) { return 3.0; });
+    sph::SphConfig cfg = test_config(s, depth);
+    cfg.manning_n = n;
+    cfg.expected_speed_m_s = 1.5;
+    auto solver = sph::make_cpu_solver(t, cfg);
+    sph::ParticleBatch sheet = fill_lattice(t, solver->datum(), s, depth, 0.5, 4.5, 0, 1.25);
+    for (float& v : sheet.vx) v = static_cast<float>(u0);
+    solver->add_particles(sheet);
+    run_solver(*solver, when, 0.002);
+    // The middle: the rarefaction from the back end (sqrt(g d) = 2 m/s) and the wall ahead are far.
+    const auto p = solver->read_particles().particles;
+    double sum = 0;
+    int count = 0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.x[i] > 2.5f && p.x[i] < 3.5f) sum += p.vx[i], ++count;
+    ASSERT_GT(count, 100);
+    const double mean = sum / count;
+    std::printf("sliding sheet, s = %.2f m (%d layers): mean u %.4f m/s at %.1f s, shallow-water friction %.4f\n", s,
+                static_cast<int>(std::lround(depth / s)), mean, when, expected);
+    EXPECT_NEAR(mean, expected, 0.02 * u0) << "s = " << s;
+  }
+}
+
 TEST(SphSurfaceTension, PullsAFloatingCubeTowardsASphere) {
   // A cube of water at rest in (almost) no gravity, far from any wall: without surface tension nothing
   // acts on it and it keeps its corners; the colour-field tension (strongest where the surface is most
