@@ -2,8 +2,11 @@
 # On the GPU machine (no GDAL, no netCDF): build the core, the CUDA backends, their tests and the
 # benchmarks from source in one go, run the tests and the benchmarks. Logs go to $OUT when set.
 # Usage: bash scripts/device_check.sh [rain bench args...]
-# Env: CTEST_REGEX (only the tests it matches), SKIP_RAIN_BENCH=1, SKIP_SPH_BENCH=1, SPH_BENCH_SECONDS,
-#      SPH_BENCH_MIN_N, SPH_BENCH_CPU_MAX_N, SPH_BENCH_CELLS (neighbour cells per h to compare, e.g. 1,2)
+# Env: CTEST_REGEX (only the tests it matches), CTEST_EXCLUDE (not the tests it matches), SKIP_RAIN_BENCH=1, SKIP_SPH_BENCH=1, SPH_BENCH_SECONDS,
+#      SPH_BENCH_MIN_N, SPH_BENCH_CPU_MAX_N, SPH_BENCH_CELLS (neighbour cells per h to compare, e.g. 1,2),
+#      VALIDATE_CASES (validation cases to run at full resolution on the GPU, e.g. "macdonald dam_break_wet":
+#      their CSVs go to $OUT/validation.tgz, for tests/validation/compare.py on a machine with matplotlib),
+#      VALIDATE_DATA (the benchmark data, default ../shared/benchmarks), VALIDATE_ARGS (more validate_sph arguments)
 set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 out=${OUT:-$root/device_out}
@@ -17,7 +20,7 @@ echo "== build ok"
 # Four tests at a time, each with a quarter of the cores: OpenMP threads must not oversubscribe.
 jobs=4
 threads=$(( $(nproc) / jobs )); ((threads < 1)) && threads=1
-(cd "$build" && OMP_NUM_THREADS=$threads ctest --output-on-failure -j $jobs --timeout 300 ${CTEST_REGEX:+-R "$CTEST_REGEX"} > "$out/ctest.log" 2>&1); rc=$?
+(cd "$build" && OMP_NUM_THREADS=$threads ctest --output-on-failure -j $jobs --timeout 300 ${CTEST_REGEX:+-R "$CTEST_REGEX"} ${CTEST_EXCLUDE:+-E "$CTEST_EXCLUDE"} > "$out/ctest.log" 2>&1); rc=$?
 grep -E "tests passed|Failed|Skipped|\*\*\*" "$out/ctest.log" | head -40
 echo "== ctest rc=$rc"
 if command -v compute-sanitizer >/dev/null; then
@@ -29,6 +32,15 @@ if command -v compute-sanitizer >/dev/null; then
   echo "== racecheck sph rc=$? $(grep -E 'RACECHECK SUMMARY|ERROR SUMMARY' "$out/racecheck_sph.log")"
   compute-sanitizer --tool racecheck "$build/tests/rain_tests" --gtest_filter='*ThinRidge/cuda' > "$out/racecheck.log" 2>&1
   echo "== racecheck rc=$? $(grep -E 'RACECHECK SUMMARY|ERROR SUMMARY' "$out/racecheck.log")"
+fi
+if [[ -n "${VALIDATE_CASES:-}" ]]; then
+  mkdir -p "$out/validation"
+  for c in $VALIDATE_CASES; do
+    /usr/bin/time -f "== $c: %e s wall" "$build/tests/validate_sph" --case "$c" --out "$out/validation/$c" --full --backend cuda \
+      --data "${VALIDATE_DATA:-$root/../shared/benchmarks}" ${VALIDATE_ARGS:-} > "$out/validation/$c.log" 2>&1
+    echo "== validate $c rc=$? $(tail -1 "$out/validation/$c.log")"
+  done
+  tar -C "$out" -czf "$out/validation.tgz" validation && rm -rf "$out/validation"
 fi
 if [[ "${SKIP_RAIN_BENCH:-}" != 1 ]]; then "$build/tests/bench/rain_bench" "$@" 2>&1 | tee "$out/rain_bench.txt"; fi
 if [[ "${SKIP_SPH_BENCH:-}" != 1 ]]; then RAINFLOOD_SPH_PROFILE=1 "$build/tests/bench/sph_bench" --min-n ${SPH_BENCH_MIN_N:-1e5} --max-n ${SPH_BENCH_CPU_MAX_N:-1e6} --gpu-max-n 1e7 --seconds ${SPH_BENCH_SECONDS:-2} --cells-per-h ${SPH_BENCH_CELLS:-1} 2>&1 | tee "$out/sph_bench.txt"; fi

@@ -60,10 +60,12 @@ rainflood_test(validation_tests SOURCES validation/fill_spill.cpp validation/fil
 
 # Validation (tests/validation/, docs/VALIDATION.md): each case's reduced run and its comparison
 # against the analytic answer and the committed reference metrics.
-add_executable(validate_sph validation/validate_sph.cpp sph/sph_scenes.cpp)
+add_executable(validate_sph validation/validate_sph.cpp validation/macdonald_case.cpp validation/esri_ascii.cpp
+  sph/sph_scenes.cpp)
 target_include_directories(validate_sph PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
 target_link_libraries(validate_sph PRIVATE rainflood_backends rainflood_warnings)
-foreach(case lake_at_rest dam_break_dry dam_break_wet)
+target_compile_definitions(validate_sph PRIVATE RAINFLOOD_BENCHMARKS_DIR="${RAINFLOOD_SHARED_DIR}/benchmarks")
+foreach(case lake_at_rest dam_break_dry dam_break_wet macdonald macdonald_rain)
   add_test(NAME Validation.${case}
            COMMAND ${CMAKE_COMMAND} -E env OMP_NUM_THREADS=2
                    bash ${CMAKE_CURRENT_SOURCE_DIR}/validation/run_case.sh ${case} ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/validation)

@@ -2,7 +2,9 @@
 """Compares a validation run (the CSVs of validate_sph) with the analytic answer and the committed
 reference metrics of its case folder, writes metrics.json and a figure, exits non-zero on a miss.
 
-Usage: compare.py CASE_DIR RUN_DIR [--figure FILE.png]
+Usage: compare.py CASE_DIR RUN_DIR [--figure FILE.png] [--data DIR]
+DIR: the benchmark data (default: shared/benchmarks beside the repository), for the cases that
+compare with published profiles.
 CASE_DIR holds reference.json: {"metrics": {name: {"max": x} | {"min": x}}}. A metric missing from a
 run, or outside its bound, fails the comparison with a one-line reason.
 """
@@ -192,17 +194,123 @@ def lake_metrics(run, meta, figure):
     return m
 
 
+def outflow_ratio(run, end):
+    """What left through the outlet over the last 60 s, over what came in (inflow and rain)."""
+    rows = {round(float(r["t_s"]), 3): r for r in read_csv(run / "series.csv")}
+    a, b = rows[round(end - 60.0, 3)], rows[round(end, 3)]
+    given = (float(b["inflow_m3"]) - float(a["inflow_m3"])) + (float(b["rain_m3"]) - float(a["rain_m3"]))
+    return (float(b["outflow_m3"]) - float(a["outflow_m3"])) / given
+
+
+# ---------- MacDonald's long channel (steady, Manning friction; analytic profile from the data) ----------
+
+def macdonald_metrics(run, meta, figure, data):
+    """The mean of the last 60 s of profiles against the analytic water surface, over the reach from
+    25 m below its upstream end (where the inflow, born at rest, piles up) to 25 m above the outlet
+    (where the free overfall draws the surface down; reported apart). Steadiness: the change from the
+    mean of the 60 s before, and the outflow against the inflow over the last 60 s."""
+    analytic = {}
+    with open(Path(data) / meta["analytic_csv"], newline="") as f:
+        for r in csv.DictReader(f):
+            analytic[round(float(r["dx"]), 3)] = (float(r["topo"]), float(r["wse"]))
+    rows = read_csv(run / "profiles.csv")
+    times = sorted({float(r["t_s"]) for r in rows})
+    end = times[-1]
+    x0 = float(meta["reach_start_m"])
+    q0, rain = float(meta["q0_m2_s"]), float(meta["rain_m_s"])
+    n = float(meta["manning_n"])
+
+    def mean_profile(t_from, t_to):
+        acc = {}
+        for r in rows:
+            t = float(r["t_s"])
+            if t_from < t <= t_to:
+                a = acc.setdefault(round(float(r["x_m"]), 3), [0.0, 0.0, 0])
+                a[0] += float(r["depth_m"])
+                a[1] += float(r["discharge_m2_s"])
+                a[2] += 1
+        return {x: (d / k, q / k) for x, (d, q, k) in acc.items()}
+
+    last = mean_profile(end - 60.0, end)
+    before = mean_profile(end - 120.0, end - 60.0)
+    xs = sorted(x for x in last if x0 + 25.0 <= x <= 975.0 and x in analytic)
+    err = [last[x][0] - (analytic[x][1] - analytic[x][0]) for x in xs]
+    depth = [analytic[x][1] - analytic[x][0] for x in xs]
+    q_exact = [q0 + rain * x for x in xs]
+    q_err = [last[x][1] - qe for x, qe in zip(xs, q_exact)]
+    # The analytic profile's own friction, recovered from it: checks that n and r are the data's.
+    implied = []
+    for a, b, c in zip(xs, xs[1:], xs[2:]):
+        h = analytic[b][1] - analytic[b][0]
+        dz = (analytic[c][0] - analytic[a][0]) / (c - a)
+        dh = ((analytic[c][1] - analytic[c][0]) - (analytic[a][1] - analytic[a][0])) / (c - a)
+        q = q0 + rain * b
+        sf = -dz - (1 - q * q / (G * h ** 3)) * dh - 2 * q * rain / (G * h * h)
+        if sf > 0:
+            implied.append(math.sqrt(sf * h ** (10.0 / 3.0)) / q)
+    implied.sort()
+    m = {
+        "depth_max_abs_error_m": max(abs(e) for e in err),
+        "depth_mean_abs_error_m": sum(abs(e) for e in err) / len(err),
+        "depth_mean_error_m": sum(err) / len(err),
+        "depth_l1_relative": sum(abs(e) for e in err) / sum(depth),
+        "discharge_mean_abs_error_relative": sum(abs(e) for e in q_err) / sum(q_exact),
+        "unsteadiness_mean_m": sum(abs(last[x][0] - before[x][0]) for x in xs) / len(xs),
+        "outflow_over_inflow_last_60s": outflow_ratio(run, end),
+        "outlet_depth_m": last[max(last)][0],
+        "outlet_analytic_depth_m": analytic[max(last)][1] - analytic[max(last)][0],
+        "analytic_implied_manning_n": implied[len(implied) // 2],
+        "manning_n_used": n,
+        "balance_error_m3": float(meta["balance_error_m3"]),
+    }
+    if figure:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+        ax_x = sorted(x for x in analytic if x >= x0)
+        ax[0].plot(ax_x, [analytic[x][0] for x in ax_x], color="0.4", lw=1, label="bed")
+        ax[0].plot(ax_x, [analytic[x][1] for x in ax_x], "k-", lw=1.2, label="analytic water surface")
+        sx = sorted(last)
+        ax[0].plot(sx, [analytic.get(x, (float("nan"),))[0] + last[x][0] for x in sx], "C0.", ms=3,
+                   label=f"SPH, mean of {end - 60:.0f}-{end:.0f} s")
+        ax[0].set_ylabel("elevation [m]")
+        ax[0].legend(fontsize=8)
+        ax[1].plot(sx, [last[x][0] - (analytic[x][1] - analytic[x][0]) if x in analytic else float("nan") for x in sx],
+                   "C0.", ms=3, label="depth error")
+        ax[1].plot(sx, [last[x][1] - (q0 + rain * x) for x in sx], "C1.", ms=3, label="unit discharge error [m2/s]")
+        ax[1].axhline(0, color="k", lw=0.5)
+        ax[1].axvspan(x0, x0 + 25, color="0.9")
+        ax[1].axvspan(975, 1000, color="0.9")
+        ax[1].set_xlabel("x along the channel [m]")
+        ax[1].set_ylabel("SPH - analytic")
+        ax[1].legend(fontsize=8)
+        title = "MacDonald long channel" + (f" with rain {rain * 3.6e6:.0f} mm/h" if rain > 0 else "")
+        ax[0].set_title(f"{title}: s = {meta['spacing_m']} m, {meta['width_m']} m wide, n = {n}; grey: not scored",
+                        fontsize=9)
+        fig.tight_layout()
+        fig.savefig(figure, dpi=110)
+    return m
+
+
 def main(argv):
     if len(argv) < 3:
-        print("usage: compare.py CASE_DIR RUN_DIR [--figure FILE.png]", file=sys.stderr)
+        print("usage: compare.py CASE_DIR RUN_DIR [--figure FILE.png] [--data DIR]", file=sys.stderr)
         return 2
     case, run = Path(argv[1]), Path(argv[2])
     figure = argv[argv.index("--figure") + 1] if "--figure" in argv else None
+    data = argv[argv.index("--data") + 1] if "--data" in argv else Path(__file__).resolve().parents[3] / "shared" / "benchmarks"
     meta = read_meta(run)
     kind = meta["case"]
-    metrics = lake_metrics(run, meta, figure) if kind == "lake_at_rest" else dam_break_metrics(run, meta, figure)
-    # Mass: the particle count (each particle is an exact integer volume) at the start and the end.
-    metrics["volume_error_particles"] = abs(int(meta["particles_end"]) - int(meta["particles_start"]))
+    if kind == "lake_at_rest":
+        metrics = lake_metrics(run, meta, figure)
+    elif kind.startswith("macdonald"):
+        metrics = macdonald_metrics(run, meta, figure, data)
+    else:
+        metrics = dam_break_metrics(run, meta, figure)
+    if "balance_error_m3" not in metrics:
+        # Closed cases: the particle count (each particle is an exact integer volume), start to end.
+        metrics["volume_error_particles"] = abs(int(meta["particles_end"]) - int(meta["particles_start"]))
     metrics["wall_s"] = float(meta["wall_s"])
     (run / "metrics.json").write_text(json.dumps({"meta": meta, "metrics": metrics}, indent=2))
     reference = json.loads((case / "reference.json").read_text())
@@ -213,7 +321,7 @@ def main(argv):
             failed.append(f"{name}: not measured")
         elif "max" in bound and value > bound["max"]:
             failed.append(f"{name} = {value:.4g}: expected at most {bound['max']}")
-        elif "min" in bound and value < bound["min"]:
+        if value is not None and "min" in bound and value < bound["min"]:
             failed.append(f"{name} = {value:.4g}: expected at least {bound['min']}")
     for name, value in metrics.items():
         print(f"{kind}: {name} = {value:.4g}" if isinstance(value, float) else f"{kind}: {name} = {value}")

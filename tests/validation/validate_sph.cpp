@@ -1,12 +1,14 @@
 // Runs the SPH validation cases of tests/validation/ (docs/VALIDATION.md) and writes what they measure
-// as CSV for the case's compare script: a lake at rest on a bumpy closed bowl, and dam breaks on a dry
-// bed (Ritter) and on a wet bed (Stoker). Needs no GDAL, so the full-resolution runs go on the GPU
-// machine as well.
+// as CSV for the case's compare script: a lake at rest on a bumpy closed bowl, dam breaks on a dry
+// bed (Ritter) and on a wet bed (Stoker), and MacDonald's long channel with and without rain
+// (macdonald_case.cpp). Needs no GDAL, so the full-resolution runs go on the GPU machine as well.
 //
-// Usage: validate_sph --case lake_at_rest|dam_break_dry|dam_break_wet --out DIR [--full] [--backend cpu|cuda]
-//                     [--spacing S] [--alpha A]
+// Usage: validate_sph --case NAME --out DIR [--full] [--backend cpu|cuda] [--spacing S] [--alpha A] [--data DIR] [--end S]
+//   NAME: lake_at_rest | dam_break_dry | dam_break_wet | macdonald | macdonald_rain;
 //   S: particle spacing [m] instead of the case's reduced or full one (a convergence series);
-//   A: the artificial viscosity alpha instead of the case's.
+//   A: the artificial viscosity alpha instead of the case's;
+//   DIR: the benchmark data (../shared/benchmarks), for the MacDonald cases;
+//   --end S: simulated seconds of the MacDonald cases instead of theirs.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -18,23 +20,20 @@
 
 #include "backends/backend.hpp"
 #include "sph/sph_scenes.hpp"
+#include "validation/validate_case.hpp"
 
 using namespace rainflood;
+using validation::num;
+using validation::spacing_of;
+using validation::write_meta;
 namespace fs = std::filesystem;
 
-namespace {
+namespace rainflood::validation {
 
-struct Options {
-  std::string case_name, out, backend = "cpu";
-  bool full = false;
-  double spacing = 0;  ///< > 0: overrides the case's spacing [m]
-  double alpha = -1;   ///< >= 0: overrides the case's artificial viscosity
-};
-
-double spacing_of(const Options& o, double reduced, double full) { return o.spacing > 0 ? o.spacing : (o.full ? full : reduced); }
-
-std::unique_ptr<sph::Solver> make_solver(const Options& o, const terrain::Terrain& t, const sph::SphConfig& cfg, std::string& chosen) {
-  return backends::make_sph_solver(backends::parse_backend(o.backend), t, cfg, chosen);
+std::string num(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.9g", v);
+  return b;
 }
 
 void write_meta(const fs::path& dir, const std::vector<std::pair<std::string, std::string>>& rows) {
@@ -43,10 +42,14 @@ void write_meta(const fs::path& dir, const std::vector<std::pair<std::string, st
   for (const auto& [k, v] : rows) f << k << "," << v << "\n";
 }
 
-std::string num(double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.9g", v);
-  return b;
+}  // namespace rainflood::validation
+
+namespace {
+
+using Options = validation::CaseOptions;
+
+std::unique_ptr<sph::Solver> make_solver(const Options& o, const terrain::Terrain& t, const sph::SphConfig& cfg, std::string& chosen) {
+  return backends::make_sph_solver(backends::parse_backend(o.backend), t, cfg, chosen);
 }
 
 /// Lake at rest: a closed bowl with bumps, filled flat, relaxed, then left alone. Records the largest
@@ -154,6 +157,7 @@ int dam_break(const Options& o, bool wet) {
 
 int main(int argc, char** argv) {
   Options o;
+  o.data_dir = RAINFLOOD_BENCHMARKS_DIR;
   for (int a = 1; a < argc; ++a) {
     const std::string arg = argv[a];
     if (arg == "--full") o.full = true;
@@ -162,8 +166,10 @@ int main(int argc, char** argv) {
     else if (a + 1 < argc && arg == "--backend") o.backend = argv[++a];
     else if (a + 1 < argc && arg == "--spacing") o.spacing = std::atof(argv[++a]);
     else if (a + 1 < argc && arg == "--alpha") o.alpha = std::atof(argv[++a]);
+    else if (a + 1 < argc && arg == "--data") o.data_dir = argv[++a];
+    else if (a + 1 < argc && arg == "--end") o.end_s = std::atof(argv[++a]);
     else {
-      std::fprintf(stderr, "validate_sph: unknown argument '%s' (expected --case NAME --out DIR [--full] [--backend cpu|cuda] [--spacing S] [--alpha A])\n", arg.c_str());
+      std::fprintf(stderr, "validate_sph: unknown argument '%s' (expected --case NAME --out DIR [--full] [--backend cpu|cuda] [--spacing S] [--alpha A] [--data DIR] [--end S])\n", arg.c_str());
       return 2;
     }
   }
@@ -180,7 +186,9 @@ int main(int argc, char** argv) {
     if (o.case_name == "lake_at_rest") return lake_at_rest(o);
     if (o.case_name == "dam_break_dry") return dam_break(o, false);
     if (o.case_name == "dam_break_wet") return dam_break(o, true);
-    std::fprintf(stderr, "validate_sph: --case '%s': expected lake_at_rest, dam_break_dry or dam_break_wet\n", o.case_name.c_str());
+    if (o.case_name == "macdonald") return validation::macdonald_channel(o, false);
+    if (o.case_name == "macdonald_rain") return validation::macdonald_channel(o, true);
+    std::fprintf(stderr, "validate_sph: --case '%s': expected lake_at_rest, dam_break_dry, dam_break_wet, macdonald or macdonald_rain\n", o.case_name.c_str());
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "validate_sph: %s\n", e.what());
