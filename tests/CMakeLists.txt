@@ -45,9 +45,10 @@ if(RAINFLOOD_WITH_GIS)
             gis/storm_grid_test.cpp
     LIBS rainflood_gis GDAL::GDAL PkgConfig::NETCDF nlohmann_json::nlohmann_json)
   # The rain-on-DEM validation runs 20 min of a storm: 514 s alone on 2 cores, more under ctest -j.
-  rainflood_test(cli_tests SOURCES cli/bad_input_test.cpp cli/cli_test.cpp cli/run_test.cpp
+  rainflood_test(cli_tests SOURCES cli/bad_input_test.cpp cli/cli_test.cpp cli/run_test.cpp cli/progress_test.cpp
+    ${PROJECT_SOURCE_DIR}/src/app/progress.cpp
     validation/rain_on_dem_test.cpp validation/fill_spill.cpp $<$<BOOL:${RAINFLOOD_HAS_VIEWER}>:cli/render_cli_test.cpp>
-    LIBS rainflood_gis GDAL::GDAL nlohmann_json::nlohmann_json TIMEOUT 1500)
+    LIBS rainflood_gis GDAL::GDAL nlohmann_json::nlohmann_json fmt::fmt TIMEOUT 1500)
   foreach(t cli_tests gis_tests)
     add_dependencies(${t} rainflood)
     target_compile_definitions(${t} PRIVATE RAINFLOOD_EXE="$<TARGET_FILE:rainflood>")
