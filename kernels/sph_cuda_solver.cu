@@ -362,7 +362,7 @@ private:
             m_ax.get(), m_ay.get(), m_az.get(), m_l.get(), m_inv_rho.get(), m_p_rho2.get(), m_n};
   }
   physics::BedView bed_view() {
-    return {m_bed.get(), m_valid.get(), m_top.get(), m_nx, m_ny, m_dx, m_dy, reinterpret_cast<const std::uint32_t*>(m_column_count.get())};
+    return {m_bed.get(), m_valid.get(), m_top.get(), m_nx, m_ny, m_dx, m_dy, m_column_count.get()};
   }
 
   void save() {
@@ -502,7 +502,7 @@ private:
   DeviceBuffer<float> m_bed, m_top;
   DeviceBuffer<std::uint8_t> m_valid;
   DeviceBuffer<unsigned> m_top_bits, m_stats;
-  DeviceBuffer<unsigned> m_column_count;  ///< particles per terrain cell (the friction's depth)
+  DeviceBuffer<std::uint32_t> m_column_count;  ///< particles per terrain cell (the friction's depth)
   std::uint32_t m_mask = 0;
   std::int64_t m_outflow = 0;
   double m_max_speed = 0, m_max_accel = 0;

@@ -67,8 +67,7 @@ void Coupling::catch_up() {
   ++m_births_step;
   m_last.births = m_hand_off->rain_births(m_seed, m_births_step);
   if (!m_inflows.sources().empty()) {
-    const sph::BirthContext where{&m_bed, &m_particles.get(), m_sph->datum(), m_terrain.dx, m_terrain.dy, run.spacing_m, m_seed,
-                                  m_births_step};
+    const sph::BirthContext where{&m_bed, &m_particles.get(), m_terrain.dx, m_terrain.dy, run.spacing_m, m_seed};
     sph::ParticleBatch batch;
     m_inflows.advance(m_time, where, batch);
     if (batch.size()) m_sph->add_particles(batch);

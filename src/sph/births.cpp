@@ -6,11 +6,11 @@
 #include "physics/birth_place.hpp"
 
 namespace rainflood::sph {
-namespace {
-
 physics::BedView plain_bed(const core::Grid<float>& bed, double dx, double dy) {
   return {bed.data.data(), nullptr, nullptr, bed.nx, bed.ny, static_cast<float>(dx), static_cast<float>(dy)};
 }
+
+namespace {
 
 /// The column top above the datum, as the shared birth functions take it (NaN = dry).
 float top_above_datum(const core::Grid<float>& column_top, double datum, int cx, int cy) {

@@ -3,6 +3,7 @@
 #include <cstdint>
 
 #include "core/grid.hpp"
+#include "physics/sph_particle.hpp"
 #include "sph/solver.hpp"
 
 namespace rainflood::sph {
@@ -13,6 +14,9 @@ namespace rainflood::sph {
 /// and starts on top of the water already there (column_top) or on the bed.
 /// @param bed bed elevations above the solver datum [m]; @param column_top absolute [m], NaN = dry
 /// @param datum solver datum [m]; @param seed, step key the Philox draws (deterministic)
+/// The bed alone (no validity, no water) as the shared birth functions read it.
+physics::BedView plain_bed(const core::Grid<float>& bed, double dx, double dy);
+
 ParticleBatch place_births(const core::Grid<std::uint32_t>& births, const core::Grid<float>& bed,
                            const core::Grid<float>& column_top, double datum, double dx, double dy, double spacing,
                            std::uint64_t seed, std::uint32_t step);

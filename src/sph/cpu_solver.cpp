@@ -85,7 +85,7 @@ public:
     m_dy = static_cast<float>(terrain.dy);
     m_top_bits.assign(m_bed.size(), 0);
     m_top.assign(m_bed.size(), -std::numeric_limits<float>::infinity());
-    m_count.assign(m_bed.size(), 0);
+    m_column_count.assign(m_bed.size(), 0);
   }
 
   [[nodiscard]] std::string backend_name() const override {
@@ -201,7 +201,7 @@ private:
   }
 
   physics::BedView bed_view() const {
-    return {m_bed.data.data(), m_valid.data.data(), m_top.data(), m_bed.nx, m_bed.ny, m_dx, m_dy, m_count.data()};
+    return {m_bed.data.data(), m_valid.data.data(), m_top.data(), m_bed.nx, m_bed.ny, m_dx, m_dy, m_column_count.data()};
   }
 
   void save() {
@@ -236,7 +236,7 @@ private:
     const auto n = static_cast<std::int64_t>(m_x.size());
     const std::uint32_t empty = physics::ordered_bits(-std::numeric_limits<float>::infinity());
     std::fill(m_top_bits.begin(), m_top_bits.end(), empty);
-    std::fill(m_count.begin(), m_count.end(), 0u);
+    std::fill(m_column_count.begin(), m_column_count.end(), 0u);
     const float half = 0.5f * m_run.params.spacing;
     const int nx = m_bed.nx;
     const int ny = m_bed.ny;
@@ -247,7 +247,7 @@ private:
       const std::uint32_t mine = physics::ordered_bits(m_z[i] + half);
       const std::size_t c = static_cast<std::size_t>(cy) * nx + cx;
       physics::atomic_max_ordered(m_top_bits[c], mine);
-      std::atomic_ref<std::uint32_t>(m_count[c]).fetch_add(1u, std::memory_order_relaxed);
+      std::atomic_ref<std::uint32_t>(m_column_count[c]).fetch_add(1u, std::memory_order_relaxed);
     }
 #pragma omp parallel for schedule(static)
     for (std::size_t c = 0; c < m_top.size(); ++c) m_top[c] = physics::from_ordered_bits(m_top_bits[c]);
@@ -332,7 +332,7 @@ private:
   std::vector<std::uint8_t> m_fate;
   std::vector<std::uint32_t> m_top_bits;
   std::vector<float> m_top;  ///< highest particle top per cell [m above datum], -inf = dry
-  std::vector<std::uint32_t> m_count;  ///< particles per cell
+  std::vector<std::uint32_t> m_column_count;  ///< particles per terrain cell (the friction's depth)
   ParticleBatch m_saved;
   NeighbourGrid m_grid;
   Failure m_failure;

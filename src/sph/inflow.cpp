@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <utility>
 #include <sstream>
+#include <utility>
 
 #include "core/csv.hpp"
 #include "core/error.hpp"
@@ -12,6 +12,7 @@
 #include "physics/birth_place.hpp"
 #include "physics/philox.hpp"
 #include "physics/sph_particle.hpp"
+#include "sph/births.hpp"
 
 namespace rainflood::sph {
 namespace {
@@ -81,7 +82,7 @@ struct SlotLattice {
     x = ox + a * ax + c * cx;
     y = oy + a * ay + c * cy;
   }
-  /// The slot whose square holds (x, y), or -1.
+  /// Whether (x, y) lies in the lattice, and the slot (ia along, ic across) whose square holds it.
   [[nodiscard]] bool index(double x, double y, int& ia, int& ic) const {
     const double a = (x - ox) * ax + (y - oy) * ay, c = (x - ox) * cx + (y - oy) * cy;
     ia = static_cast<int>(std::floor(a / step_along));
@@ -158,8 +159,7 @@ void InflowSet::advance(double t_end, const BirthContext& where, ParticleBatch& 
         t = std::max(t, w.z[i] + 0.5f * static_cast<float>(s));
       }
     }
-    const physics::BedView bed{where.bed->data.data(), nullptr, nullptr, where.bed->nx, where.bed->ny,
-                               static_cast<float>(where.dx), static_cast<float>(where.dy)};
+    const physics::BedView bed = plain_bed(*where.bed, where.dx, where.dy);
     const auto width = static_cast<float>(where.dx * where.bed->nx), height = static_cast<float>(where.dy * where.bed->ny);
     const auto slots = lat.slots();
     for (std::int64_t i = 0; i < count; ++i) {

@@ -46,9 +46,8 @@ struct InflowSource {
 struct BirthContext {
   const core::Grid<float>* bed;  ///< above datum [m]
   const ParticleBatch* water;    ///< the particles now (solver frame): the local water top at each slot
-  double datum, dx, dy, spacing;
+  double dx, dy, spacing;
   std::uint64_t seed;
-  std::uint32_t step;
 };
 
 class InflowSet {

@@ -19,6 +19,7 @@
 #include "backends/backend.hpp"
 #include "pipeline/coupling.hpp"
 #include "rain/rain_setup.hpp"
+#include "sph/births.hpp"
 #include "physics/sph_particle.hpp"
 #include "rain/rain_model.hpp"
 #include "sph/solver.hpp"
@@ -86,8 +87,7 @@ int macdonald_channel(const CaseOptions& o, bool with_rain) {
   // The start: 0.9 m of water on a lattice over the reach, moving downstream at q(x) / 0.9.
   const double datum = solver->datum();
   const core::Grid<float> bed = sph::bed_elevations(t, datum);
-  const physics::BedView bv{bed.data.data(), t.valid.data.data(), nullptr, bed.nx, bed.ny, static_cast<float>(t.dx),
-                            static_cast<float>(t.dy)};
+  const physics::BedView bv = sph::plain_bed(bed, t.dx, t.dy);
   sph::ParticleBatch start;
   for (double y = 0.5 * s; y < width; y += s)
     for (double x = 0.5 * s; x < cells * cell; x += s) {
