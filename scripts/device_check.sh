@@ -45,7 +45,7 @@ if [[ -n "${VALIDATE_CASES:-}" ]]; then
     c=${spec%%:*}
     [[ $spec == *:* ]] && IFS=, read -ra case_args <<< "${spec#*:}"
     mkdir -p "$out/validation/$label"
-    [[ $c == merewether ]] && python3 -m zipfile -e "$data/merewether-arr15/topography1.zip" "$out/validation/$label"
+    [[ $c == merewether ]] && bash "$root/tests/validation/merewether/extract_dem.sh" "$data" "$out/validation/$label"
     timeout "${VALIDATE_TIMEOUT:-3600}" /usr/bin/time -f "== $label: %e s wall" "$build/tests/validate_sph" --case "$c" --out "$out/validation/$label" \
       --full --backend cuda --data "$data" ${VALIDATE_ARGS:-} "${case_args[@]}" > "$out/validation/$label.log" 2>&1
     echo "== validate $label rc=$? $(tail -1 "$out/validation/$label.log")"

@@ -1,13 +1,17 @@
 // `rainflood run` end to end: every product exists, opens in GDAL and in xarray with the input's CRS
-// and grid, and the mass balance closes; an interrupted and resumed run equals an uninterrupted one;
+// and grid, and the mass balance closes; an interrupted and resumed run equals an uninterrupted one; a
+// roughness raster, not the scenario's n, sets the friction;
 // every bad scenario value, unknown key and missing file gets its one-line error.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <iostream>
 #include <sstream>
 
+#include "gis/dem_reader.hpp"
+#include "gis/geotiff_writer.hpp"
 #include "gis/gis_test_util.hpp"
 
 using namespace rainflood;
@@ -150,6 +154,47 @@ TEST(Run, InterruptedAndResumedEqualsUninterrupted) {
   const auto sb = nlohmann::json::parse(read_text(dir / "whole" / "summary.json"));
   EXPECT_EQ(sa["volume_m3"], sb["volume_m3"]);
   EXPECT_EQ(sa["particles"], sb["particles"]);
+}
+
+TEST(Run, AManningRasterDecidesTheRoughnessOverTheScenarioN) {
+  // Two runs of the same storm: smooth raster (n = 0.01) under a rough key (0.3), and the reverse. If
+  // the raster decides, the first is the fast one; if the key did, it would be the slow one.
+  TempDir dir("run_roughness");
+  const auto dem = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "valley_utm33n_8m_small.tif";
+  const gis::Dem read = gis::read_dem(dem);
+  const core::GeoGrid& g = read.info.grid;
+  gis::write_geotiff(dir / "smooth.tif", core::Grid<float>(g.nx, g.ny, 0.01f), g, {});
+  gis::write_geotiff(dir / "rough.tif", core::Grid<float>(g.nx, g.ny, 0.3f), g, {});
+  const std::string args = " --dem " + quoted(dem) +
+                           " --rain-mm-h 400 --rain-hours 0.01 --end-hours 0.0167 --output-every-s 20 --spacing-m 0.5"
+                           " --set sph.expected_depth_m=0.3";
+  const auto smooth = run_command(k_exe + " run" + args + " --set sph.manning_n=0.3 --set sph.manning_raster=" +
+                                  quoted(dir / "smooth.tif") + " --out " + quoted(dir / "smooth"));
+  ASSERT_EQ(smooth.exit_code, 0) << smooth.output;
+  const auto rough = run_command(k_exe + " run" + args + " --set sph.manning_n=0.01 --set sph.manning_raster=" +
+                                 quoted(dir / "rough.tif") + " --out " + quoted(dir / "rough"));
+  ASSERT_EQ(rough.exit_code, 0) << rough.output;
+  // Mean of the maximum speed over the cells that were wet in both runs [m/s].
+  const auto v_smooth = band_values(dir / "smooth" / "max_speed.tif");
+  const auto v_rough = band_values(dir / "rough" / "max_speed.tif");
+  ASSERT_EQ(v_smooth.size(), v_rough.size());
+  double sum_smooth = 0, sum_rough = 0;
+  int wet = 0;
+  for (std::size_t i = 0; i < v_smooth.size(); ++i)
+    if (v_smooth[i] > 0 && v_rough[i] > 0 && v_smooth[i] < 1e3f && v_rough[i] < 1e3f) {
+      sum_smooth += v_smooth[i];
+      sum_rough += v_rough[i];
+      ++wet;
+    }
+  ASSERT_GT(wet, 20) << "the storm must wet the valley in both runs";
+  std::cout << "mean max speed over " << wet << " cells: smooth raster " << sum_smooth / wet << " m/s, rough raster "
+            << sum_rough / wet << " m/s\n";
+  EXPECT_GT(sum_smooth, 1.5 * sum_rough) << "n = 0.01 against n = 0.3, from the raster";
+  // Both runs balance their water exactly.
+  for (const char* run : {"smooth", "rough"}) {
+    const auto summary = nlohmann::json::parse(read_text(dir / run / "summary.json"));
+    EXPECT_EQ(summary["volume_m3"]["error"].get<double>(), 0.0) << run;
+  }
 }
 
 TEST(Run, BadScenariosGetOneLineErrors) {

@@ -151,28 +151,17 @@ int merewether(const CaseOptions& o) {
       t.elevation.at(c, r + 1) = static_cast<float>(z);
       t.valid.at(c, r + 1) = 1;
     }
-  // The DEM's 73 nodata cells lie on its edges: ground there, from their valid neighbours (ANUGA's
-  // mesh interpolates them), not holes that would drain the water.
+  // The DEM's 73 nodata cells lie on its edges: ground there (ANUGA's mesh interpolates them), not
+  // holes that would drain the water. Their elevation is the solver's own nodata fill.
+  const core::Grid<float> filled_bed = sph::bed_elevations(t, 0.0);
   int filled = 0;
-  for (int pass = 0; pass < 8; ++pass)
-    for (int r = 0; r < dem.nrows; ++r)
-      for (int c = 0; c < dem.ncols; ++c) {
-        if (t.valid.at(c, r + 1)) continue;
-        double sum = 0;
-        int n = 0;
-        for (int oy = -1; oy <= 1; ++oy)
-          for (int ox = -1; ox <= 1; ++ox) {
-            const int cc = c + ox, rr = r + oy;
-            if (cc < 0 || rr < 0 || cc >= dem.ncols || rr >= dem.nrows || !t.valid.at(cc, rr + 1)) continue;
-            sum += t.elevation.at(cc, rr + 1);
-            ++n;
-          }
-        if (n == 0) continue;
-        t.elevation.at(c, r + 1) = static_cast<float>(sum / n);
-        t.valid.at(c, r + 1) = 2;  // filled this pass; made valid below
+  for (int r = 0; r < dem.nrows; ++r)
+    for (int c = 0; c < dem.ncols; ++c)
+      if (!t.valid.at(c, r + 1)) {
+        t.elevation.at(c, r + 1) = filled_bed.at(c, r + 1);
+        t.valid.at(c, r + 1) = 1;
         ++filled;
       }
-  for (auto& v : t.valid.data) v = v ? 1 : 0;
 
   sph::SphConfig cfg;
   cfg.spacing_m = s;

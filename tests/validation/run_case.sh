@@ -11,7 +11,7 @@ if [[ $case_name == merewether ]]; then
   data=$here/../../../shared/benchmarks
   args=("$@")
   for ((i = 0; i + 1 < ${#args[@]}; ++i)); do [[ ${args[i]} == --data ]] && data=${args[i + 1]}; done
-  /usr/bin/python3 -m zipfile -e "$data/merewether-arr15/topography1.zip" "$out/$case_name"
+  bash "$here/merewether/extract_dem.sh" "$data" "$out/$case_name"
 fi
 "$build/tests/validate_sph" --case "$case_name" --out "$out/$case_name" "$@"
 /usr/bin/python3 "$here/compare.py" "$here/$case_name" "$out/$case_name" --figure "$out/$case_name.png"
