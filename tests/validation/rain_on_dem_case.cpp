@@ -78,6 +78,10 @@ int rain_on_dem(const CaseOptions& o) {
   auto rain_model = backends::make_rain_model(backend, rain::make_rain_setup(t, rc, rain::RainArea{}), storm, terrain::dry_surface(t),
                                               static_cast<float>(t.dx), static_cast<float>(t.dy), rain_backend);
   pipeline::Coupling run(t, std::move(rain_model), std::move(solver), sph::InflowSet{}, 29);
+  const double storm_depth_m = rain_mm_h / 1000.0 * rain_min / 60.0, particle_depth_m = s * s * s / (dem.cell * dem.cell);
+  if (storm_depth_m < 2 * particle_depth_m)
+    std::fprintf(stderr, "rain_on_dem: warning: %.1f mm of rain make %.2f particles per cell (one = %.1f mm): most of it stays in the "
+                 "cells' remainders; expected a finer --spacing\n", 1000 * storm_depth_m, storm_depth_m / particle_depth_m, 1000 * particle_depth_m);
 
   const std::size_t cells = static_cast<std::size_t>(nx) * ny;
   const double v = s * s * s, area = dem.cell * dem.cell;
@@ -144,7 +148,8 @@ int rain_on_dem(const CaseOptions& o) {
   }
   write_esri_ascii(fs::path(o.out) / "final_depth.asc", dem, depth);
   write_esri_ascii(fs::path(o.out) / "reference_depth.asc", dem, ref_depth);
-  const double csi = hits + misses + false_alarms ? static_cast<double>(hits) / (hits + misses + false_alarms) : 1.0;
+  // No wet cell in either map is no agreement shown (a storm too small for the particles): 0, not 1.
+  const double csi = hits + misses + false_alarms ? static_cast<double>(hits) / (hits + misses + false_alarms) : 0.0;
   write_meta(o.out, {{"case", "rain_on_dem"}, {"dem", fs::path(o.dem).filename().string()}, {"cells", std::to_string(valid)},
                      {"cell_m", num(dem.cell)}, {"z_min_m", num(z_lo)}, {"z_max_m", num(z_hi)}, {"spacing_m", num(s)},
                      {"rain_mm_h", num(rain_mm_h)}, {"rain_min", num(rain_min)}, {"rain_m3", num(physics::to_m3(wb.rain_delivered))},
