@@ -223,8 +223,8 @@ RunSetup set_up_run(const RunArgs& args) {
     const double particle_depth = physics::to_m3(sph_run.particle_volume) / (terrain.dx * terrain.dy);
     if (storm_depth < particle_depth)
       std::cerr << fmt::format("rainflood: warning: the storm's {:.1f} mm make less than one particle per DEM cell (one particle = "
-                               "{:.1f} mm over a cell); water collects only where rain runs together. A smaller sph.spacing_m "
-                               "resolves it\n",
+                               "{:.1f} mm over a cell): a cell's rain stays in its remainder, outside the flow and the depth maps, "
+                               "until it makes a whole particle. A smaller sph.spacing_m resolves it\n",
                                1000 * storm_depth, 1000 * particle_depth);
   }
   std::cerr << "rainflood: rain backend " << rain_backend << "; SPH backend " << sph_backend << "; carpet "

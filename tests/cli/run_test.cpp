@@ -1,6 +1,7 @@
 // `rainflood run` end to end: every product exists, opens in GDAL and in xarray with the input's CRS
 // and grid, and the mass balance closes; an interrupted and resumed run equals an uninterrupted one; a
-// roughness raster, not the scenario's n, sets the friction;
+// roughness raster, not the scenario's n, sets the friction; a storm too small for the particles is
+// warned of and kept in the remainders;
 // every bad scenario value, unknown key and missing file gets its one-line error.
 #include <gtest/gtest.h>
 
@@ -195,6 +196,22 @@ TEST(Run, AManningRasterDecidesTheRoughnessOverTheScenarioN) {
     const auto summary = nlohmann::json::parse(read_text(dir / run / "summary.json"));
     EXPECT_EQ(summary["volume_m3"]["error"].get<double>(), 0.0) << run;
   }
+}
+
+TEST(Run, AStormSmallerThanAParticlePerCellIsWarnedAndHeldInTheRemainders) {
+  // 10 mm of rain on 8 m cells at s = 2 m (one particle = 125 mm over a cell): no cell makes a particle.
+  TempDir dir("run_small_storm");
+  const auto dem = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "valley_utm33n_8m_small.tif";
+  const auto r = run_command(k_exe + " run --dem " + quoted(dem) + " --out " + quoted(dir / "out") +
+                             " --rain-mm-h 100 --rain-hours 0.1 --end-hours 0.11 --output-every-s 120 --spacing-m 2");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("make less than one particle per DEM cell"), std::string::npos) << r.output;
+  const auto summary = nlohmann::json::parse(read_text(dir / "out" / "summary.json"));
+  EXPECT_EQ(summary["particles"]["born"].get<long long>(), 0);
+  const auto& v = summary["volume_m3"];
+  EXPECT_GT(v["rain_in"].get<double>(), 100.0) << "the storm fell";
+  EXPECT_EQ(v["counter_remainder"].get<double>(), v["rain_in"].get<double>()) << "all of it waits in the remainders";
+  EXPECT_EQ(v["error"].get<double>(), 0.0);
 }
 
 TEST(Run, BadScenariosGetOneLineErrors) {
