@@ -23,6 +23,7 @@ using test_support::TempDir;
 namespace {
 
 const std::string k_exe = RAINFLOOD_EXE;
+const std::filesystem::path k_valley = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "valley_utm33n_8m_small.tif";
 const std::vector<std::string> k_maps = {"max_depth.tif", "max_speed.tif", "time_of_max_depth.tif", "arrival_time.tif",
                                          "duration.tif",  "hazard.tif",    "final_depth.tif"};
 
@@ -101,7 +102,7 @@ void expect_complete_run(const std::filesystem::path& out, const std::filesystem
 
 TEST(Run, SampleDemEndToEnd) {
   TempDir dir("run_sample");
-  const auto dem = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "valley_utm33n_8m_small.tif";
+  const auto& dem = k_valley;
   const auto r = run_command(k_exe + " run --dem " + quoted(dem) + " --out " + quoted(dir / "out") +
                              " --rain-mm-h 200 --rain-hours 0.01 --end-hours 0.0167 --output-every-s 20 --spacing-m 0.5"
                              " --set sph.expected_depth_m=0.3");
@@ -131,7 +132,7 @@ INSTANTIATE_TEST_SUITE_P(Dems, RunOnSharedDem,
 
 TEST(Run, InterruptedAndResumedEqualsUninterrupted) {
   TempDir dir("run_resume");
-  const auto dem = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "valley_utm33n_8m_small.tif";
+  const auto& dem = k_valley;
   const std::string args = " --dem " + quoted(dem) +
                            " --rain-mm-h 200 --rain-hours 0.01 --end-hours 0.05 --output-every-s 20 --spacing-m 0.5"
                            " --set sph.expected_depth_m=0.3";
@@ -161,9 +162,10 @@ TEST(Run, AManningRasterDecidesTheRoughnessOverTheScenarioN) {
   // Two runs of the same storm: smooth raster (n = 0.01) under a rough key (0.3), and the reverse. If
   // the raster decides, the first is the fast one; if the key did, it would be the slow one.
   TempDir dir("run_roughness");
-  const auto dem = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "valley_utm33n_8m_small.tif";
-  const gis::Dem read = gis::read_dem(dem);
-  const core::GeoGrid& g = read.info.grid;
+  const auto& dem = k_valley;
+  gis::DemReadOptions header_only;
+  header_only.metadata_only = true;
+  const core::GeoGrid g = gis::read_dem(dem, header_only).info.grid;
   gis::write_geotiff(dir / "smooth.tif", core::Grid<float>(g.nx, g.ny, 0.01f), g, {});
   gis::write_geotiff(dir / "rough.tif", core::Grid<float>(g.nx, g.ny, 0.3f), g, {});
   const std::string args = " --dem " + quoted(dem) +
@@ -182,7 +184,7 @@ TEST(Run, AManningRasterDecidesTheRoughnessOverTheScenarioN) {
   double sum_smooth = 0, sum_rough = 0;
   int wet = 0;
   for (std::size_t i = 0; i < v_smooth.size(); ++i)
-    if (v_smooth[i] > 0 && v_rough[i] > 0 && v_smooth[i] < 1e3f && v_rough[i] < 1e3f) {
+    if (v_smooth[i] > 0 && v_rough[i] > 0) {  // wet in both; nodata (-9999) and dry (0) left out
       sum_smooth += v_smooth[i];
       sum_rough += v_rough[i];
       ++wet;
@@ -201,7 +203,7 @@ TEST(Run, AManningRasterDecidesTheRoughnessOverTheScenarioN) {
 TEST(Run, AStormSmallerThanAParticlePerCellIsWarnedAndHeldInTheRemainders) {
   // 10 mm of rain on 8 m cells at s = 2 m (one particle = 125 mm over a cell): no cell makes a particle.
   TempDir dir("run_small_storm");
-  const auto dem = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "valley_utm33n_8m_small.tif";
+  const auto& dem = k_valley;
   const auto r = run_command(k_exe + " run --dem " + quoted(dem) + " --out " + quoted(dir / "out") +
                              " --rain-mm-h 100 --rain-hours 0.1 --end-hours 0.11 --output-every-s 120 --spacing-m 2");
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -216,7 +218,7 @@ TEST(Run, AStormSmallerThanAParticlePerCellIsWarnedAndHeldInTheRemainders) {
 
 TEST(Run, BadScenariosGetOneLineErrors) {
   TempDir dir("run_bad");
-  const auto dem = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "valley_utm33n_8m_small.tif";
+  const auto& dem = k_valley;
   auto write = [&](const std::string& name, const std::string& text) {
     std::ofstream(dir / name) << text;
     return dir / name;

@@ -78,13 +78,13 @@ int rain_on_dem(const CaseOptions& o) {
   auto rain_model = backends::make_rain_model(backend, rain::make_rain_setup(t, rc, rain::RainArea{}), storm, terrain::dry_surface(t),
                                               static_cast<float>(t.dx), static_cast<float>(t.dy), rain_backend);
   pipeline::Coupling run(t, std::move(rain_model), std::move(solver), sph::InflowSet{}, 29);
-  const double storm_depth_m = rain_mm_h / 1000.0 * rain_min / 60.0, particle_depth_m = s * s * s / (dem.cell * dem.cell);
-  if (storm_depth_m < 2 * particle_depth_m)
-    std::fprintf(stderr, "rain_on_dem: warning: %.1f mm of rain make %.2f particles per cell (one = %.1f mm): most of it stays in the "
-                 "cells' remainders; expected a finer --spacing\n", 1000 * storm_depth_m, storm_depth_m / particle_depth_m, 1000 * particle_depth_m);
 
   const std::size_t cells = static_cast<std::size_t>(nx) * ny;
   const double v = s * s * s, area = dem.cell * dem.cell;
+  const double storm_depth_m = rain_mm_h / 1000.0 * rain_min / 60.0, particle_depth_m = v / area;
+  if (storm_depth_m < 2 * particle_depth_m)
+    std::fprintf(stderr, "rain_on_dem: warning: %.1f mm of rain make %.2f particles per cell (one = %.1f mm): most of it stays in the "
+                 "cells' remainders; expected a finer --spacing\n", 1000 * storm_depth_m, storm_depth_m / particle_depth_m, 1000 * particle_depth_m);
   std::vector<double> depth(cells, 0.0), before(cells, 0.0);
   auto depth_now = [&]() {
     std::fill(depth.begin(), depth.end(), 0.0);
