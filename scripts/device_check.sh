@@ -8,7 +8,8 @@
 #      a case's own validate_sph arguments after a colon, comma-separated, and LABEL@ before it to name its
 #      output folder, e.g. "kettle@rain_on_dem:--dem,DIR/kettle.asc":
 #      their CSVs go to $OUT/validation.tgz, for tests/validation/compare.py on a machine with matplotlib),
-#      VALIDATE_DATA (the benchmark data, default ../shared/benchmarks), VALIDATE_ARGS (more validate_sph arguments), VALIDATE_TIMEOUT (seconds a case may run)
+#      VALIDATE_DATA (the benchmark data, default ../shared/benchmarks), VALIDATE_ARGS (more validate_sph arguments), VALIDATE_TIMEOUT (seconds a case may run),
+#      DEVICE_TARGETS (build only these targets, e.g. "sph_gpu_tests validate_sph": ctest then runs only CTEST_REGEX's tests of them)
 set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 out=${OUT:-$root/device_out}
@@ -18,7 +19,7 @@ build=${DEVICE_BUILD_DIR:-$root/build-device}
 nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.sm,clocks.max.sm --format=csv | tee "$out/gpu.txt"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DRAINFLOOD_WITH_GIS=OFF -DRAINFLOOD_WITH_CUDA=ON \
       -DRAINFLOOD_WARNINGS_AS_ERRORS=ON > "$out/configure.log" 2>&1 || { tail -40 "$out/configure.log"; exit 1; }
-cmake --build "$build" -j "$(nproc)" > "$out/build.log" 2>&1 || { grep -E "error|Error" "$out/build.log" | head -40; exit 1; }
+cmake --build "$build" -j "$(nproc)" ${DEVICE_TARGETS:+--target $DEVICE_TARGETS} > "$out/build.log" 2>&1 || { grep -E "error|Error" "$out/build.log" | head -40; exit 1; }
 echo "== build ok"
 # Four tests at a time, each with a quarter of the cores: OpenMP threads must not oversubscribe.
 jobs=4
@@ -50,8 +51,10 @@ if [[ -n "${VALIDATE_CASES:-}" ]]; then
       --full --backend cuda --data "$data" ${VALIDATE_ARGS:-} "${case_args[@]}" > "$out/validation/$label.log" 2>&1
     echo "== validate $label rc=$? $(tail -1 "$out/validation/$label.log")"
     rm -f "$out/validation/$label/topography1.asc"
+    # After every case: a call cut off at its limit still brings back the cases it finished.
+    tar -C "$out" -czf "$out/validation.tgz" validation
   done
-  tar -C "$out" -czf "$out/validation.tgz" validation && rm -rf "$out/validation"
+  rm -rf "$out/validation"
 fi
 if [[ "${SKIP_RAIN_BENCH:-}" != 1 ]]; then "$build/tests/bench/rain_bench" "$@" 2>&1 | tee "$out/rain_bench.txt"; fi
 if [[ "${SKIP_SPH_BENCH:-}" != 1 ]]; then RAINFLOOD_SPH_PROFILE=1 "$build/tests/bench/sph_bench" --min-n ${SPH_BENCH_MIN_N:-1e5} --max-n ${SPH_BENCH_CPU_MAX_N:-1e6} --gpu-max-n 1e7 --seconds ${SPH_BENCH_SECONDS:-2} --cells-per-h ${SPH_BENCH_CELLS:-1} 2>&1 | tee "$out/sph_bench.txt"; fi
