@@ -481,12 +481,17 @@ def merewether_metrics(run, meta, figure, data):
 
 def rain_on_dem_metrics(run, meta, figure):
     """The driver's scores (CSI of the cells wetter than 5 cm, the mean level error over the cells wet
-    in both), the water the particles hold against the rain, and how still the water is at the end."""
+    in both), the water the particles hold against the rain, and how still the water is at the end; the
+    same scores against the bilinear bed's equilibrium where the run has them."""
     m = {k: float(meta[k]) for k in ("critical_success_index", "mean_level_error_m", "depth_change_last_minute_m",
                                      "max_speed_end_m_s", "balance_error_m3")}
     m["held_over_rain"] = float(meta["held_m3"]) / float(meta["rain_m3"])
     m["remainder_over_rain"] = float(meta["remainder_m3"]) / float(meta["rain_m3"])
     m["reference_lakes"] = int(meta["reference_lakes"])
+    # Not scored: the same against the equilibrium on the particles' bilinear bed (runs since 2026-12-16).
+    for k in ("bed_critical_success_index", "bed_mean_level_error_m"):
+        if k in meta:
+            m[k] = float(meta[k])
     if figure:
         import matplotlib
         matplotlib.use("Agg")

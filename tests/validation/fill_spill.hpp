@@ -7,6 +7,11 @@
 // Water given per cell runs down the steepest D8 descent to its pit; each pit's lake fills, level
 // and flat, until it reaches its spill point, beyond which the excess runs on to the lake downstream;
 // two lakes that meet at a spill level merge and fill together. The domain's edge is closed.
+//
+// Connectivity::BilinearBed joins the cells as the SPH's bed does (physics::bed_height, bilinear
+// through the cell centres): across an edge at the higher of the two cells, and across a corner at
+// the saddle of the patch between the four centres. A ditch one cell wide on a diagonal is open in
+// D8 but a chain of pits on that bed, held by its saddles.
 #include <vector>
 
 #include "core/grid.hpp"
@@ -19,9 +24,20 @@ struct FillSpillResult {
   int lakes = 0;            ///< lakes holding water at the end
 };
 
+enum class Connectivity {
+  D8,           ///< Barnes et al.: eight neighbours, a diagonal open at the two cells' own heights
+  BilinearBed,  ///< the bed the particles stand on: a diagonal passes over its patch's saddle
+};
+
+/// The lowest water level [m] at which the bilinear patch with corners a, b (diagonal to each other)
+/// and c, d joins a to b: the saddle (ab - cd) / (a + b - c - d) where c and d both stand above a and
+/// b, else max(a, b) (the diagonal or an edge through the lower of c and d joins them no higher).
+double bilinear_diagonal_pass(double a, double b, double c, double d);
+
 /// @param elevation [m], NaN = nodata (no water goes there, none comes from there)
 /// @param water_m depth of water given per cell [m] (e.g. the storm's depth over the rain area)
 /// @param cell_area_m2 the area of one cell
-FillSpillResult fill_spill_merge(const core::Grid<float>& elevation, const core::Grid<float>& water_m, double cell_area_m2);
+FillSpillResult fill_spill_merge(const core::Grid<float>& elevation, const core::Grid<float>& water_m, double cell_area_m2,
+                                 Connectivity connectivity = Connectivity::D8);
 
 }  // namespace rainflood::validation

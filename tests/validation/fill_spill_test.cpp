@@ -1,12 +1,16 @@
 // The fill-spill-merge reference against cases whose equilibrium is known exactly on the grid: one
 // bowl (the level whose discrete volume is the water's), two bowls joined by a saddle (the first fills
 // to the saddle and spills, the second takes the rest; with more water, one flat lake over both), and
-// the water given equals the water held in every case.
+// the water given equals the water held in every case. The bilinear-bed connectivity against the
+// solver's own bed (physics::bed_height) and against a diagonal ditch whose answer is known.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <random>
 
 #include "fill_spill.hpp"
+#include "physics/sph_particle.hpp"
 
 using namespace rainflood;
 
@@ -134,4 +138,145 @@ TEST(FillSpillMerge, ABowlFullToItsSaddleSpillsIntoTheNextAndMoreWaterMergesThem
   EXPECT_NEAR(r.depth.at(10, 10) + z.at(10, 10), level, 1e-5);
   EXPECT_NEAR(r.depth.at(30, 10) + z.at(30, 10), level, 1e-5);
   EXPECT_EQ(r.lakes, 1);
+}
+
+namespace {
+
+/// The lowest level at which the points of the solver's bed at or below it join the centre of cell a
+/// to the centre of cell b: physics::bed_height over 2 x 2 cells of 1 m, a at (0, 0), b at (1, 1),
+/// c at (1, 0), d at (0, 1), sampled on a lattice of `steps` intervals between the centres.
+double bed_pass_level(float a, float b, float c, float d, int steps) {
+  const float cells[4] = {a, c, d, b};  // row-major: (0,0) (1,0) / (0,1) (1,1)
+  const std::uint8_t valid[4] = {1, 1, 1, 1};
+  physics::BedView bed{cells, valid, nullptr, 2, 2, 1.0f, 1.0f};
+  const int m = steps + 1;
+  std::vector<float> height(static_cast<std::size_t>(m) * m);
+  for (int j = 0; j < m; ++j)
+    for (int i = 0; i < m; ++i) {
+      float gx = 0, gy = 0;
+      height[static_cast<std::size_t>(j) * m + i] =
+          physics::bed_height(bed, 0.5f + static_cast<float>(i) / static_cast<float>(steps), 0.5f + static_cast<float>(j) / static_cast<float>(steps), gx, gy);
+    }
+  double lo = std::max(a, b), hi = std::max({a, b, c, d});
+  for (int it = 0; it < 40; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    std::vector<char> seen(height.size(), 0);
+    std::vector<int> stack{0};
+    seen[0] = 1;
+    bool joined = false;
+    while (!stack.empty() && !joined) {
+      const int p = stack.back();
+      stack.pop_back();
+      joined = p == m * m - 1;
+      const int x = p % m, y = p / m;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int u = x + dx, v = y + dy, q = v * m + u;
+          if (u < 0 || v < 0 || u >= m || v >= m || seen[static_cast<std::size_t>(q)] || height[static_cast<std::size_t>(q)] > mid) continue;
+          seen[static_cast<std::size_t>(q)] = 1;
+          stack.push_back(q);
+        }
+    }
+    (joined ? hi : lo) = mid;
+  }
+  return hi;
+}
+
+}  // namespace
+
+TEST(FillSpillMerge, TheBilinearPassIsTheLowestWayOverTheSolversBed) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> height(0.0f, 4.0f);
+  int saddles = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const float a = height(rng), b = height(rng), c = height(rng), d = height(rng);
+    const double pass = validation::bilinear_diagonal_pass(a, b, c, d);
+    saddles += pass > std::max(a, b) + 1e-6;
+    // A lattice of 1/400 of a cell on a bed whose slope is at most 4 m per cell: within 1 cm.
+    EXPECT_NEAR(pass, bed_pass_level(a, b, c, d, 400), 0.01) << a << " " << b << " " << c << " " << d;
+  }
+  EXPECT_GT(saddles, 5) << "the draw must include patches whose saddle holds the water";
+  // The ditch of the next test: a = 1.0, b = 0.9 between banks of 3 m: the saddle at 1.976 m.
+  EXPECT_NEAR(validation::bilinear_diagonal_pass(1.0, 0.9, 3.0, 3.0), 8.1 / 4.1, 1e-12);
+}
+
+TEST(FillSpillMerge, ADiagonalDitchDrainsInD8AndHoldsToItsSaddlesOnTheBilinearBed) {
+  // Banks at 3 m; a ditch one cell wide falling 0.1 m a cell, on the diagonal and along a row.
+  const double area = 4.0;
+  const float floor_m[4] = {1.0f, 0.9f, 0.8f, 0.7f};
+  for (const bool diagonal : {true, false}) {
+    core::Grid<float> z(6, 6, 3.0f), water(6, 6, 0.0f);
+    auto ditch = [&](int k) { return diagonal ? std::pair{1 + k, 1 + k} : std::pair{1 + k, 2}; };
+    for (int k = 0; k < 4; ++k) {
+      const auto [x, y] = ditch(k);
+      z.at(x, y) = floor_m[k];
+      water.at(x, y) = 0.2f;
+    }
+    // One lake in the ditch: 4 L - 3.4 = 0.8 (4 cells of 0.2 m over floors summing to 3.4 m).
+    const double one_lake = 1.05;
+    for (const auto connectivity : {validation::Connectivity::D8, validation::Connectivity::BilinearBed}) {
+      const auto r = validation::fill_spill_merge(z, water, area, connectivity);
+      const bool held_apart = diagonal && connectivity == validation::Connectivity::BilinearBed;
+      SCOPED_TRACE(std::string(diagonal ? "diagonal" : "straight") + (held_apart ? ", bilinear" : ""));
+      EXPECT_NEAR(r.held_m3, 0.8 * area, 1e-6);
+      EXPECT_EQ(r.lakes, held_apart ? 4 : 1);
+      for (int k = 0; k < 4; ++k) {
+        const auto [x, y] = ditch(k);
+        // Held apart, each cell keeps its own 0.2 m, below its saddles at about 1.97 m.
+        EXPECT_NEAR(r.depth.at(x, y) + z.at(x, y), held_apart ? floor_m[k] + 0.2 : one_lake, 1e-5) << "ditch cell " << k;
+      }
+    }
+  }
+}
+
+TEST(FillSpillMerge, ABasinsOverflowRunsOnToTheLakeItsSpillPointDrainsTo) {
+  // 1 m of water on each of 9 cells of 1 m2 (x east, y south). Steepest descent gives the pits
+  // (0,0), (2,0), (0,2) and (2,2) the water of 4, 2, 2 and 1 cells. (2,0) spills at 6.1 m through
+  // (1,0) to (0,0), holding 1.6 m3 of its 2; (2,2) spills at 6.2 m through (1,2) to (0,2), holding
+  // 0.7 m3 of its 1. (0,0) and (0,2), whose spill (6.0 m) is far above, take 4.4 and 2.3 m3.
+  core::Grid<float> z(3, 3);
+  const float rows[3][3] = {{0.0f, 6.1f, 4.5f}, {6.0f, 7.0f, 9.0f}, {0.1f, 6.2f, 5.5f}};
+  for (int y = 0; y < 3; ++y)
+    for (int x = 0; x < 3; ++x) z.at(x, y) = rows[y][x];
+  const core::Grid<float> water(3, 3, 1.0f);
+  for (const auto connectivity : {validation::Connectivity::D8, validation::Connectivity::BilinearBed}) {
+    const auto r = validation::fill_spill_merge(z, water, 1.0, connectivity);
+    EXPECT_NEAR(r.held_m3, 9.0, 1e-5);
+    EXPECT_NEAR(r.depth.at(0, 0), 4.4, 1e-5);
+    EXPECT_NEAR(r.depth.at(0, 2), 2.3, 1e-5);
+    EXPECT_NEAR(r.depth.at(2, 0) + z.at(2, 0), 6.1, 1e-5);
+    EXPECT_NEAR(r.depth.at(2, 2) + z.at(2, 2), 6.2, 1e-5);
+    EXPECT_EQ(r.lakes, 4);
+  }
+}
+
+TEST(FillSpillMerge, OnRandomTerrainTheWaterIsKeptAndLevelOverEveryJoinItCovers) {
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> step(0, 9);
+  std::uniform_real_distribution<float> depth(0.0f, 1.5f);
+  for (int trial = 0; trial < 300; ++trial) {
+    const int n = 3 + trial % 6;
+    core::Grid<float> z(n, n);
+    for (auto& v : z.data) v = static_cast<float>(step(rng)) + 0.01f * static_cast<float>(step(rng));
+    const float given = depth(rng);
+    const core::Grid<float> water(n, n, given);
+    for (const auto connectivity : {validation::Connectivity::D8, validation::Connectivity::BilinearBed}) {
+      const bool bed = connectivity == validation::Connectivity::BilinearBed;
+      const auto r = validation::fill_spill_merge(z, water, 2.0, connectivity);
+      ASSERT_NEAR(r.held_m3, static_cast<double>(given) * n * n * 2.0, 1e-4) << "trial " << trial << (bed ? " bilinear" : " D8");
+      // Water standing above a join stands at one level on both sides of it.
+      for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x)
+          for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{0, 1}, std::pair{1, 1}, std::pair{-1, 1}}) {
+            const int u = x + dx, v = y + dy;
+            if (u < 0 || v >= n || u >= n) continue;
+            const double a = z.at(x, y), b = z.at(u, v);
+            const double join = bed && dx != 0 && dy != 0 ? validation::bilinear_diagonal_pass(a, b, z.at(u, y), z.at(x, v)) : std::max(a, b);
+            const double la = a + r.depth.at(x, y), lb = b + r.depth.at(u, v);
+            if (std::max(la, lb) > join + 1e-4) {
+              ASSERT_NEAR(la, lb, 1e-4) << "trial " << trial << (bed ? " bilinear" : " D8") << " at (" << x << "," << y << ")";
+            }
+          }
+    }
+  }
 }

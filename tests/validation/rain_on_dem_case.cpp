@@ -32,6 +32,31 @@ namespace {
 
 constexpr double k_wet_m = 0.05;  // wet: deeper than 5 cm, as the CLI's test counts it
 
+/// Wet-area agreement of rainflood's depth with a reference depth [m] over the valid cells.
+struct Agreement {
+  int hits = 0, misses = 0, false_alarms = 0;
+  double csi = 0;            ///< hits / (hits + misses + false alarms); 0 when neither map is wet
+  double level_error_m = 0;  ///< mean |depth - reference| over the cells wet in both
+};
+
+Agreement agreement(const std::vector<double>& depth, const core::Grid<float>& reference, const core::Grid<std::uint8_t>& valid) {
+  Agreement g;
+  double level_error = 0;
+  for (std::size_t c = 0; c < depth.size(); ++c) {
+    if (!valid.data[c]) continue;
+    const bool a = depth[c] > k_wet_m, b = reference.data[c] > k_wet_m;
+    g.hits += a && b;
+    g.misses += !a && b;
+    g.false_alarms += a && !b;
+    if (a && b) level_error += std::abs(depth[c] - reference.data[c]);
+  }
+  // No wet cell in either map is no agreement shown (a storm too small for the particles): 0, not 1.
+  const int any = g.hits + g.misses + g.false_alarms;
+  g.csi = any ? static_cast<double>(g.hits) / any : 0.0;
+  g.level_error_m = g.hits ? level_error / g.hits : 0.0;
+  return g;
+}
+
 }  // namespace
 
 int rain_on_dem(const CaseOptions& o) {
@@ -129,35 +154,35 @@ int rain_on_dem(const CaseOptions& o) {
   }
   for (std::size_t c = 0; c < cells; ++c)
     if (t.valid.data[c]) water.data[c] = static_cast<float>(held / (valid * area));
+  // Scored: fill-spill-merge as published (D8). Beside it, the same on the bed the particles stand
+  // on (bilinear; its diagonal saddles hold water that D8 drains): how much of the difference is
+  // the bed's shape rather than the flow.
   const FillSpillResult ref = fill_spill_merge(zg, water, area);
-  int hits = 0, misses = 0, false_alarms = 0, both = 0;
-  double level_error = 0, map_volume = 0;
-  std::vector<double> ref_depth(cells, 0.0);
+  const FillSpillResult bed_ref = fill_spill_merge(zg, water, area, Connectivity::BilinearBed);
+  const Agreement score = agreement(depth, ref.depth, t.valid), bed_score = agreement(depth, bed_ref.depth, t.valid);
+  double map_volume = 0;
+  std::vector<double> ref_depth(cells, 0.0), bed_ref_depth(cells, 0.0);
   for (std::size_t c = 0; c < cells; ++c) {
     if (!t.valid.data[c]) continue;
     ref_depth[c] = ref.depth.data[c];
+    bed_ref_depth[c] = bed_ref.depth.data[c];
     map_volume += depth[c] * area;
-    const bool a = depth[c] > k_wet_m, b = ref.depth.data[c] > k_wet_m;
-    hits += a && b;
-    misses += !a && b;
-    false_alarms += a && !b;
-    if (a && b) {
-      level_error += std::abs(depth[c] - ref.depth.data[c]);
-      ++both;
-    }
   }
   write_esri_ascii(fs::path(o.out) / "final_depth.asc", dem, depth);
   write_esri_ascii(fs::path(o.out) / "reference_depth.asc", dem, ref_depth);
-  // No wet cell in either map is no agreement shown (a storm too small for the particles): 0, not 1.
-  const double csi = hits + misses + false_alarms ? static_cast<double>(hits) / (hits + misses + false_alarms) : 0.0;
+  write_esri_ascii(fs::path(o.out) / "bed_reference_depth.asc", dem, bed_ref_depth);
   write_meta(o.out, {{"case", "rain_on_dem"}, {"dem", fs::path(o.dem).filename().string()}, {"cells", std::to_string(valid)},
                      {"cell_m", num(dem.cell)}, {"z_min_m", num(z_lo)}, {"z_max_m", num(z_hi)}, {"spacing_m", num(s)},
                      {"rain_mm_h", num(rain_mm_h)}, {"rain_min", num(rain_min)}, {"rain_m3", num(physics::to_m3(wb.rain_delivered))},
                      {"held_m3", num(held)}, {"remainder_m3", num(physics::to_m3(wb.matrix_remainder))},
                      {"in_flight_m3", num(physics::to_m3(wb.rain_in_flight))}, {"depth_map_m3", num(map_volume)}, {"reference_m3", num(ref.held_m3)},
-                     {"reference_lakes", std::to_string(ref.lakes)}, {"wet_both", std::to_string(hits)},
-                     {"wet_reference_only", std::to_string(misses)}, {"wet_rainflood_only", std::to_string(false_alarms)},
-                     {"critical_success_index", num(csi)}, {"mean_level_error_m", num(both ? level_error / both : 0.0)},
+                     {"reference_lakes", std::to_string(ref.lakes)}, {"wet_both", std::to_string(score.hits)},
+                     {"wet_reference_only", std::to_string(score.misses)}, {"wet_rainflood_only", std::to_string(score.false_alarms)},
+                     {"critical_success_index", num(score.csi)}, {"mean_level_error_m", num(score.level_error_m)},
+                     {"bed_reference_lakes", std::to_string(bed_ref.lakes)}, {"bed_wet_both", std::to_string(bed_score.hits)},
+                     {"bed_wet_reference_only", std::to_string(bed_score.misses)},
+                     {"bed_wet_rainflood_only", std::to_string(bed_score.false_alarms)},
+                     {"bed_critical_success_index", num(bed_score.csi)}, {"bed_mean_level_error_m", num(bed_score.level_error_m)},
                      {"depth_change_last_minute_m", num(change)}, {"max_speed_end_m_s", num(vmax)},
                      {"particles_end", std::to_string(run.sph().particle_count())}, {"balance_error_m3", num(worst_balance)},
                      {"backend", sph_backend}, {"rain_backend", rain_backend}, {"wall_s", num(wall)},

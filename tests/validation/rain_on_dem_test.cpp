@@ -86,11 +86,24 @@ TEST(Validation, RainOnTheSampleValleySettlesAsFillSpillMerge) {
       ++both;
     }
   }
-  const double csi = hits + misses + false_alarms ? static_cast<double>(hits) / (hits + misses + false_alarms) : 1.0;
+  // No wet cell in either map shows no agreement: 0, as the validation driver scores it.
+  const double csi = hits + misses + false_alarms ? static_cast<double>(hits) / (hits + misses + false_alarms) : 0.0;
   const double mean_level_error = both ? level_error / both : 0.0;
   std::printf("rain on the sample valley: held %.1f m3 (outflow %.1f m3), depth map %.1f m3, reference %.1f m3 in %d lakes;\n"
               "  wet > %.2f m: %d in both, %d only in the reference, %d only in rainflood: CSI %.3f; mean level error %.3f m\n",
               held, outflow, sph_volume, ref.held_m3, ref.lakes, wet, hits, misses, false_alarms, csi, mean_level_error);
+  // Beside it, not scored: the same water on the bed the particles stand on (bilinear saddles).
+  const auto bed = validation::fill_spill_merge(zg, water, area, validation::Connectivity::BilinearBed);
+  int bed_hits = 0, bed_other = 0;
+  for (std::size_t c = 0; c < z.size(); ++c) {
+    if (std::isnan(z[c])) continue;
+    const bool a = (std::isnan(depth[c]) ? 0.0 : depth[c]) > wet, b = bed.depth.data[c] > wet;
+    bed_hits += a && b;
+    bed_other += a != b;
+  }
+  std::printf("  against the bilinear bed's reference (%d lakes): CSI %.3f\n", bed.lakes,
+              bed_hits + bed_other ? static_cast<double>(bed_hits) / (bed_hits + bed_other) : 0.0);
+  EXPECT_NEAR(ref.held_m3, held, 1e-4 * held) << "the reference holds the water it is given";
   std::ifstream rin(std::filesystem::path(RAINFLOOD_TESTS_DIR) / "validation/rain_on_dem/reference.json");
   const auto reference = nlohmann::json::parse(rin)["metrics"];
   EXPECT_GE(csi, reference["critical_success_index"]["min"].get<double>());
