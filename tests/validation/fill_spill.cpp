@@ -23,7 +23,7 @@ struct Basin {
   double cells = 0, sum_z = 0;   ///< cells in it, and the sum of their elevations [m]
   double water = 0;              ///< water its own catchment delivers [m3]
   std::size_t first = 0, end = 0;  ///< its cells: order[first, end)
-  /// Water it holds filled flat to `l` [m3] (each cell joined at or below its own join level).
+  /// Water it holds filled flat to `l` [m3], for l at or above its join (every cell in it stands no higher).
   [[nodiscard]] double capacity(double l, double area) const { return (cells * l - sum_z) * area; }
 };
 
