@@ -227,4 +227,15 @@ FillSpillResult fill_spill_merge(const core::Grid<float>& z, const core::Grid<fl
   return r;
 }
 
+core::Grid<float> spread_evenly(const core::Grid<float>& z, double volume_m3, double area) {
+  std::size_t cells = 0;
+  for (const float v : z.data) cells += !std::isnan(v);
+  core::Grid<float> water(z.nx, z.ny, 0.0f);
+  if (cells == 0) return water;
+  const auto depth = static_cast<float>(volume_m3 / (static_cast<double>(cells) * area));
+  for (std::size_t c = 0; c < z.data.size(); ++c)
+    if (!std::isnan(z.data[c])) water.data[c] = depth;
+  return water;
+}
+
 }  // namespace rainflood::validation

@@ -12,6 +12,8 @@
 // through the cell centres): across an edge at the higher of the two cells, and across a corner at
 // the saddle of the patch between the four centres. A ditch one cell wide on a diagonal is open in
 // D8 but a chain of pits on that bed, held by its saddles.
+#include <cmath>
+#include <cstddef>
 #include <vector>
 
 #include "core/grid.hpp"
@@ -39,5 +41,40 @@ double bilinear_diagonal_pass(double a, double b, double c, double d);
 /// @param cell_area_m2 the area of one cell
 FillSpillResult fill_spill_merge(const core::Grid<float>& elevation, const core::Grid<float>& water_m, double cell_area_m2,
                                  Connectivity connectivity = Connectivity::D8);
+
+/// `volume_m3` spread evenly over the cells that have an elevation, as a uniform storm spreads it:
+/// the depth per cell [m], 0 at nodata (the water a run holds, as fill_spill_merge's input).
+core::Grid<float> spread_evenly(const core::Grid<float>& elevation, double volume_m3, double cell_area_m2);
+
+/// Wet-area agreement of a depth map with a reference depth map.
+struct WetAgreement {
+  int hits = 0;              ///< cells wet in both
+  int misses = 0;            ///< wet in the reference only
+  int false_alarms = 0;      ///< wet in the map only
+  double csi = 0;            ///< hits / (hits + misses + false alarms); 0 when neither is wet (no agreement shown)
+  double level_error_m = 0;  ///< mean |depth - reference| over the cells wet in both
+};
+
+/// @param depth_m the map's depth per cell [m], row-major as `reference` (NaN = dry)
+/// @param reference [m]; its NaN cells (nodata, as fill_spill_merge leaves them) are left out
+/// @param wet_m a cell is wet where deeper than this
+template <class Depths>
+WetAgreement wet_agreement(const Depths& depth_m, const core::Grid<float>& reference, double wet_m) {
+  WetAgreement g;
+  double level_error = 0;
+  for (std::size_t c = 0; c < reference.data.size(); ++c) {
+    if (std::isnan(reference.data[c])) continue;
+    const double d = std::isnan(depth_m[c]) ? 0.0 : static_cast<double>(depth_m[c]), r = reference.data[c];
+    const bool a = d > wet_m, b = r > wet_m;
+    g.hits += a && b;
+    g.misses += !a && b;
+    g.false_alarms += a && !b;
+    if (a && b) level_error += std::abs(d - r);
+  }
+  const int any = g.hits + g.misses + g.false_alarms;
+  g.csi = any ? static_cast<double>(g.hits) / any : 0.0;
+  g.level_error_m = g.hits ? level_error / g.hits : 0.0;
+  return g;
+}
 
 }  // namespace rainflood::validation

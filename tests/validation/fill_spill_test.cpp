@@ -150,36 +150,15 @@ double bed_pass_level(float a, float b, float c, float d, int steps) {
   const std::uint8_t valid[4] = {1, 1, 1, 1};
   physics::BedView bed{cells, valid, nullptr, 2, 2, 1.0f, 1.0f};
   const int m = steps + 1;
-  std::vector<float> height(static_cast<std::size_t>(m) * m);
+  core::Grid<float> height(m, m);
   for (int j = 0; j < m; ++j)
     for (int i = 0; i < m; ++i) {
       float gx = 0, gy = 0;
-      height[static_cast<std::size_t>(j) * m + i] =
+      height.at(i, j) =
           physics::bed_height(bed, 0.5f + static_cast<float>(i) / static_cast<float>(steps), 0.5f + static_cast<float>(j) / static_cast<float>(steps), gx, gy);
     }
-  double lo = std::max(a, b), hi = std::max({a, b, c, d});
-  for (int it = 0; it < 40; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    std::vector<char> seen(height.size(), 0);
-    std::vector<int> stack{0};
-    seen[0] = 1;
-    bool joined = false;
-    while (!stack.empty() && !joined) {
-      const int p = stack.back();
-      stack.pop_back();
-      joined = p == m * m - 1;
-      const int x = p % m, y = p / m;
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int u = x + dx, v = y + dy, q = v * m + u;
-          if (u < 0 || v < 0 || u >= m || v >= m || seen[static_cast<std::size_t>(q)] || height[static_cast<std::size_t>(q)] > mid) continue;
-          seen[static_cast<std::size_t>(q)] = 1;
-          stack.push_back(q);
-        }
-    }
-    (joined ? hi : lo) = mid;
-  }
-  return hi;
+  // pass_level counts the start as joined whatever its height; the way starts at a and ends at b.
+  return std::max({pass_level(height, 0, 0, m - 1, m - 1), static_cast<double>(a), static_cast<double>(b)});
 }
 
 }  // namespace
@@ -279,4 +258,28 @@ TEST(FillSpillMerge, OnRandomTerrainTheWaterIsKeptAndLevelOverEveryJoinItCovers)
           }
     }
   }
+}
+
+TEST(FillSpillMerge, WetAgreementCountsTheWetCellsAndLeavesNodataOut) {
+  // Reference: wet, wet, dry, nodata; map: wet (0.1 m deeper), dry, wet, wet (ignored: nodata).
+  core::Grid<float> reference(4, 1, 0.0f);
+  reference.data = {0.5f, 0.2f, 0.0f, std::nanf("")};
+  const std::vector<double> map = {0.6, std::nan(""), 0.3, 1.0};
+  const auto g = validation::wet_agreement(map, reference, 0.05);
+  EXPECT_EQ(g.hits, 1);
+  EXPECT_EQ(g.misses, 1);
+  EXPECT_EQ(g.false_alarms, 1);
+  EXPECT_NEAR(g.csi, 1.0 / 3.0, 1e-12);
+  EXPECT_NEAR(g.level_error_m, 0.1, 1e-6);
+  // Two dry maps show no agreement: 0, not 1.
+  const std::vector<double> dry(4, 0.0);
+  core::Grid<float> dry_reference(4, 1, 0.0f);
+  EXPECT_EQ(validation::wet_agreement(dry, dry_reference, 0.05).csi, 0.0);
+  // The water spread evenly over the three cells that have an elevation, none on nodata.
+  core::Grid<float> z(4, 1, 1.0f);
+  z.data[2] = std::nanf("");
+  const auto water = validation::spread_evenly(z, 6.0, 2.0);
+  EXPECT_FLOAT_EQ(water.data[0], 1.0f);
+  EXPECT_FLOAT_EQ(water.data[3], 1.0f);
+  EXPECT_EQ(water.data[2], 0.0f);
 }

@@ -8,6 +8,7 @@
 // Storm: uniform, --rain-mm-h for --rain-min minutes (default 100 mm/h for 30 min: 50 mm); closed
 // edges and nodata walls; Manning n = 0.03 (the tool's default). The final depth is the particle
 // volume per DEM cell (the water itself, not the carpet).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -31,31 +32,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double k_wet_m = 0.05;  // wet: deeper than 5 cm, as the CLI's test counts it
-
-/// Wet-area agreement of rainflood's depth with a reference depth [m] over the valid cells.
-struct Agreement {
-  int hits = 0, misses = 0, false_alarms = 0;
-  double csi = 0;            ///< hits / (hits + misses + false alarms); 0 when neither map is wet
-  double level_error_m = 0;  ///< mean |depth - reference| over the cells wet in both
-};
-
-Agreement agreement(const std::vector<double>& depth, const core::Grid<float>& reference, const core::Grid<std::uint8_t>& valid) {
-  Agreement g;
-  double level_error = 0;
-  for (std::size_t c = 0; c < depth.size(); ++c) {
-    if (!valid.data[c]) continue;
-    const bool a = depth[c] > k_wet_m, b = reference.data[c] > k_wet_m;
-    g.hits += a && b;
-    g.misses += !a && b;
-    g.false_alarms += a && !b;
-    if (a && b) level_error += std::abs(depth[c] - reference.data[c]);
-  }
-  // No wet cell in either map is no agreement shown (a storm too small for the particles): 0, not 1.
-  const int any = g.hits + g.misses + g.false_alarms;
-  g.csi = any ? static_cast<double>(g.hits) / any : 0.0;
-  g.level_error_m = g.hits ? level_error / g.hits : 0.0;
-  return g;
-}
 
 }  // namespace
 
@@ -146,20 +122,15 @@ int rain_on_dem(const CaseOptions& o) {
   // The reference: the particles' water, spread as the uniform storm spread it, to its equilibrium.
   const pipeline::WaterBalance wb = run.balance();
   const double held = physics::to_m3(wb.held);
-  int valid = 0;
-  core::Grid<float> zg(nx, ny), water(nx, ny, 0.0f);
-  for (std::size_t c = 0; c < cells; ++c) {
-    zg.data[c] = t.valid.data[c] ? t.elevation.data[c] : std::nanf("");
-    valid += t.valid.data[c];
-  }
-  for (std::size_t c = 0; c < cells; ++c)
-    if (t.valid.data[c]) water.data[c] = static_cast<float>(held / (valid * area));
+  core::Grid<float> zg(nx, ny);
+  for (std::size_t c = 0; c < cells; ++c) zg.data[c] = t.valid.data[c] ? t.elevation.data[c] : std::nanf("");
+  const core::Grid<float> water = spread_evenly(zg, held, area);
   // Scored: fill-spill-merge as published (D8). Beside it, the same on the bed the particles stand
   // on (bilinear; its diagonal saddles hold water that D8 drains): how much of the difference is
   // the bed's shape rather than the flow.
   const FillSpillResult ref = fill_spill_merge(zg, water, area);
   const FillSpillResult bed_ref = fill_spill_merge(zg, water, area, Connectivity::BilinearBed);
-  const Agreement score = agreement(depth, ref.depth, t.valid), bed_score = agreement(depth, bed_ref.depth, t.valid);
+  const WetAgreement score = wet_agreement(depth, ref.depth, k_wet_m), bed_score = wet_agreement(depth, bed_ref.depth, k_wet_m);
   double map_volume = 0;
   std::vector<double> ref_depth(cells, 0.0), bed_ref_depth(cells, 0.0);
   for (std::size_t c = 0; c < cells; ++c) {
@@ -171,7 +142,7 @@ int rain_on_dem(const CaseOptions& o) {
   write_esri_ascii(fs::path(o.out) / "final_depth.asc", dem, depth);
   write_esri_ascii(fs::path(o.out) / "reference_depth.asc", dem, ref_depth);
   write_esri_ascii(fs::path(o.out) / "bed_reference_depth.asc", dem, bed_ref_depth);
-  write_meta(o.out, {{"case", "rain_on_dem"}, {"dem", fs::path(o.dem).filename().string()}, {"cells", std::to_string(valid)},
+  write_meta(o.out, {{"case", "rain_on_dem"}, {"dem", fs::path(o.dem).filename().string()}, {"cells", std::to_string(std::count(t.valid.data.begin(), t.valid.data.end(), 1))},
                      {"cell_m", num(dem.cell)}, {"z_min_m", num(z_lo)}, {"z_max_m", num(z_hi)}, {"spacing_m", num(s)},
                      {"rain_mm_h", num(rain_mm_h)}, {"rain_min", num(rain_min)}, {"rain_m3", num(physics::to_m3(wb.rain_delivered))},
                      {"held_m3", num(held)}, {"remainder_m3", num(physics::to_m3(wb.matrix_remainder))},

@@ -58,56 +58,27 @@ TEST(Validation, RainOnTheSampleValleySettlesAsFillSpillMerge) {
   ds->GetGeoTransform(gt);
   const double area = std::fabs(gt[1] * gt[5]);
   // The same water, spread as the uniform storm spread it, to its static equilibrium.
-  core::Grid<float> zg(nx, ny), water(nx, ny, 0.0f);
-  int valid = 0;
-  for (std::size_t c = 0; c < z.size(); ++c) {
-    zg.data[c] = z[c];
-    valid += std::isnan(z[c]) ? 0 : 1;
-  }
-  for (std::size_t c = 0; c < z.size(); ++c)
-    if (!std::isnan(z[c])) water.data[c] = static_cast<float>(held / (valid * area));
+  core::Grid<float> zg(nx, ny);
+  zg.data = z;
+  const core::Grid<float> water = validation::spread_evenly(zg, held, area);
   const auto ref = validation::fill_spill_merge(zg, water, area);
   // Wet: deeper than 5 cm in either.
   const double wet = 0.05;
-  int hits = 0, misses = 0, false_alarms = 0;
-  double level_error = 0;
-  int both = 0;
   double sph_volume = 0;
-  for (std::size_t c = 0; c < z.size(); ++c) {
-    if (std::isnan(z[c])) continue;
-    const double ds_ = std::isnan(depth[c]) ? 0.0 : depth[c];
-    sph_volume += ds_ * area;
-    const bool a = ds_ > wet, b = ref.depth.data[c] > wet;
-    hits += a && b;
-    misses += !a && b;
-    false_alarms += a && !b;
-    if (a && b) {
-      level_error += std::fabs((ds_ + z[c]) - (ref.depth.data[c] + z[c]));
-      ++both;
-    }
-  }
-  // No wet cell in either map shows no agreement: 0, as the validation driver scores it.
-  const double csi = hits + misses + false_alarms ? static_cast<double>(hits) / (hits + misses + false_alarms) : 0.0;
-  const double mean_level_error = both ? level_error / both : 0.0;
+  for (std::size_t c = 0; c < z.size(); ++c)
+    if (!std::isnan(z[c]) && !std::isnan(depth[c])) sph_volume += depth[c] * area;
+  const validation::WetAgreement score = validation::wet_agreement(depth, ref.depth, wet);
   std::printf("rain on the sample valley: held %.1f m3 (outflow %.1f m3), depth map %.1f m3, reference %.1f m3 in %d lakes;\n"
               "  wet > %.2f m: %d in both, %d only in the reference, %d only in rainflood: CSI %.3f; mean level error %.3f m\n",
-              held, outflow, sph_volume, ref.held_m3, ref.lakes, wet, hits, misses, false_alarms, csi, mean_level_error);
+              held, outflow, sph_volume, ref.held_m3, ref.lakes, wet, score.hits, score.misses, score.false_alarms, score.csi, score.level_error_m);
   // Beside it, not scored: the same water on the bed the particles stand on (bilinear saddles).
   const auto bed = validation::fill_spill_merge(zg, water, area, validation::Connectivity::BilinearBed);
-  int bed_hits = 0, bed_other = 0;
-  for (std::size_t c = 0; c < z.size(); ++c) {
-    if (std::isnan(z[c])) continue;
-    const bool a = (std::isnan(depth[c]) ? 0.0 : depth[c]) > wet, b = bed.depth.data[c] > wet;
-    bed_hits += a && b;
-    bed_other += a != b;
-  }
-  std::printf("  against the bilinear bed's reference (%d lakes): CSI %.3f\n", bed.lakes,
-              bed_hits + bed_other ? static_cast<double>(bed_hits) / (bed_hits + bed_other) : 0.0);
+  std::printf("  against the bilinear bed's reference (%d lakes): CSI %.3f\n", bed.lakes, validation::wet_agreement(depth, bed.depth, wet).csi);
   EXPECT_NEAR(ref.held_m3, held, 1e-4 * held) << "the reference holds the water it is given";
   std::ifstream rin(std::filesystem::path(RAINFLOOD_TESTS_DIR) / "validation/rain_on_dem/reference.json");
   const auto reference = nlohmann::json::parse(rin)["metrics"];
-  EXPECT_GE(csi, reference["critical_success_index"]["min"].get<double>());
-  EXPECT_LE(mean_level_error, reference["mean_level_error_m"]["max"].get<double>());
+  EXPECT_GE(score.csi, reference["critical_success_index"]["min"].get<double>());
+  EXPECT_LE(score.level_error_m, reference["mean_level_error_m"]["max"].get<double>());
   EXPECT_LE(outflow, reference["volume_error_m3"]["max"].get<double>()) << "closed edges: no water may leave";
   EXPECT_TRUE(summary["mass_balance_closes"].get<bool>());
 }
