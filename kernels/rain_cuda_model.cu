@@ -57,6 +57,20 @@ __global__ void drain_particles_kernel(VolumeCount* volume, std::uint32_t* birth
   atomicAdd(drained, static_cast<unsigned long long>(n * particle_volume));
 }
 
+/// Rain as mass (the shallow-water engine): a cell's whole volume where take[c] (it holds water), or
+/// once it reaches min_volume (a birth).
+__global__ void drain_volume_kernel(VolumeCount* volume, const std::uint8_t* take, VolumeCount* taken, std::int64_t cells,
+                                    VolumeCount min_volume, unsigned long long* drained) {
+  const std::int64_t c = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x;
+  if (c >= cells) return;
+  const VolumeCount v = volume[c];
+  const bool out = v > 0 && (take[c] != 0 || v >= min_volume);
+  taken[c] = out ? v : 0;
+  if (!out) return;
+  volume[c] = 0;
+  atomicAdd(drained, static_cast<unsigned long long>(v));
+}
+
 constexpr int k_block = 256;
 
 unsigned grid_for(std::int64_t n) { return static_cast<unsigned>((n + k_block - 1) / k_block); }
@@ -114,6 +128,23 @@ public:
     (void)drain_particles_on_device(particle_volume);
     core::Grid<std::uint32_t> out(m_nx, m_ny);
     m_births.download(out.data, m_stream);
+    return out;
+  }
+
+  core::Grid<VolumeCount> drain_volume(const core::Grid<std::uint8_t>& take, VolumeCount min_volume) override {
+    const std::int64_t cells = static_cast<std::int64_t>(m_nx) * m_ny;
+    m_take.upload(take.data, m_stream);
+    m_taken.resize(static_cast<std::size_t>(cells));
+    m_drained_step.resize(1);
+    m_drained_step.zero(m_stream);
+    drain_volume_kernel<<<grid_for(cells), k_block, 0, m_stream>>>(m_volume.get(), m_take.get(), m_taken.get(), cells, min_volume,
+                                                                   m_drained_step.get());
+    RAINFLOOD_CUDA_CHECK_LAUNCH("drain_volume_kernel");
+    core::Grid<VolumeCount> out(m_nx, m_ny);
+    m_taken.download(out.data, m_stream);
+    std::vector<unsigned long long> drained;
+    m_drained_step.download(drained, m_stream);
+    m_drained += drained[0];
     return out;
   }
 
@@ -242,6 +273,8 @@ private:
   DeviceBuffer<unsigned long long> m_outside;
   DeviceBuffer<double> m_rates;
   DeviceBuffer<std::uint32_t> m_births;
+  DeviceBuffer<std::uint8_t> m_take;
+  DeviceBuffer<VolumeCount> m_taken;
   DeviceBuffer<unsigned long long> m_drained_step;
 };
 

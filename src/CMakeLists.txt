@@ -18,7 +18,11 @@ add_library(rainflood_core STATIC
   sph/cpu_solver.cpp
   sph/births.cpp
   sph/inflow.cpp
+  shallow/shallow_config.cpp
+  shallow/cpu_shallow_solver.cpp
   pipeline/coupling.cpp
+  pipeline/sph3d_engine.cpp
+  pipeline/shallow_engine.cpp
   pipeline/hand_off.cpp
   carpet/carpet.cpp
   products/flood_products.cpp

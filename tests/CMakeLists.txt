@@ -28,7 +28,8 @@ function(rainflood_test name)
   add_executable(${name} ${T_SOURCES})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main rainflood_warnings)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT})
+  # GTEST_SKIP (a test that needs ../shared in a clone without it) shows as skipped in ctest, not passed.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT} SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endfunction()
 
 # Core and rain: no GDAL, so they build on the GPU machine too.
@@ -73,10 +74,13 @@ foreach(case lake_at_rest dam_break_dry dam_break_wet macdonald macdonald_rain e
   add_test(NAME Validation.${case}
            COMMAND ${CMAKE_COMMAND} -E env OMP_NUM_THREADS=1
                    bash ${CMAKE_CURRENT_SOURCE_DIR}/validation/run_case.sh ${case} ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/validation)
-  set_tests_properties(Validation.${case} PROPERTIES TIMEOUT 900)
+  set_tests_properties(Validation.${case} PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77)
 endforeach()
 
 # The preview: the PRT engine on any machine, headless frames through EGL (Mesa's llvmpipe in CI).
 if(RAINFLOOD_HAS_VIEWER)
   rainflood_test(viewer_tests SOURCES viewer/prt_test.cpp viewer/render_test.cpp LIBS rainflood_gl)
 endif()
+
+# The shallow-water engine (src/shallow/): analytic cases, conservation, checkpoints.
+rainflood_test(shallow_tests SOURCES shallow/shallow_physics_test.cpp shallow/shallow_scenes.cpp LIBS rainflood_core)

@@ -9,7 +9,7 @@
 namespace rainflood::app {
 namespace {
 
-constexpr char k_magic[8] = {'R', 'F', 'C', 'K', '0', '0', '0', '2'};
+constexpr char k_magic[8] = {'R', 'F', 'C', 'K', '0', '0', '0', '3'};
 
 class Out {
 public:
@@ -79,31 +79,47 @@ void batch(IO& io, Batch& b) {
 
 template <class IO, class C>
 void fields(IO& io, C& c) {
-  batch(io, c.rain.drops);
-  io.vec(c.rain.drops.carried);
-  io.grid(c.rain.matrix.hits);
-  io.grid(c.rain.matrix.volume);
-  io.pod(c.rain.outside);
-  io.pod(c.rain.drained);
-  io.pod(c.rain.hits);
-  io.pod(c.rain.time);
-  io.pod(c.rain.step);
-  batch(io, c.sph.particles);
-  io.pod(c.sph.outflow);
-  io.pod(c.sph.time);
-  io.pod(c.sph.max_speed);
-  io.pod(c.sph.max_acceleration);
-  io.vec(c.inflow.remainder);
-  io.vec(c.inflow.booked);
-  io.vec(c.inflow.births);
-  io.pod(c.inflow.delivered);
-  io.pod(c.inflow.time);
-  io.pod(c.coupling.time);
-  io.pod(c.coupling.births_step);
-  io.pod(c.coupling.born);
-  io.pod(c.coupling.initial);
-  io.grid(c.coupling.surface);
-  io.vec(c.carpet);
+  auto& e = c.engine;
+  io.str(e.engine);
+  batch(io, e.rain.drops);
+  io.vec(e.rain.drops.carried);
+  io.grid(e.rain.matrix.hits);
+  io.grid(e.rain.matrix.volume);
+  io.pod(e.rain.outside);
+  io.pod(e.rain.drained);
+  io.pod(e.rain.hits);
+  io.pod(e.rain.time);
+  io.pod(e.rain.step);
+  batch(io, e.sph.particles);
+  io.pod(e.sph.outflow);
+  io.pod(e.sph.time);
+  io.pod(e.sph.max_speed);
+  io.pod(e.sph.max_acceleration);
+  io.vec(e.inflow.remainder);
+  io.vec(e.inflow.booked);
+  io.vec(e.inflow.births);
+  io.pod(e.inflow.delivered);
+  io.pod(e.inflow.time);
+  io.pod(e.coupling.time);
+  io.pod(e.coupling.births_step);
+  io.pod(e.coupling.born);
+  io.pod(e.coupling.initial);
+  io.grid(e.coupling.surface);
+  io.vec(e.carpet);
+  auto& sw = e.shallow;
+  for (auto* a : {&sw.particles.x, &sw.particles.y, &sw.particles.u, &sw.particles.v, &sw.particles.d, &sw.particles.h}) io.vec(*a);
+  io.vec(sw.particles.volume);
+  io.vec(sw.ax);
+  io.vec(sw.ay);
+  io.pod(sw.outflow);
+  io.pod(sw.time);
+  io.pod(sw.steps);
+  io.pod(sw.splits);
+  io.pod(sw.merges);
+  io.pod(e.shallow_time);
+  io.pod(e.shallow_births);
+  io.vec(e.shallow_inflow_booked);
+  io.grid(e.shallow_surface);
   io.vec(c.maps);
   io.pod(c.next_output_s);
   io.pod(c.last_sample_s);

@@ -5,19 +5,12 @@
 #include <string>
 #include <vector>
 
-#include "pipeline/coupling.hpp"
-#include "rain/rain_model.hpp"
-#include "sph/inflow.hpp"
-#include "sph/solver.hpp"
+#include "pipeline/flow_engine.hpp"
 
 namespace rainflood::app {
 
 struct Checkpoint {
-  rain::RainState rain;
-  sph::SolverState sph;
-  sph::InflowSet::State inflow;
-  pipeline::Coupling::State coupling;
-  std::vector<float> carpet;
+  pipeline::EngineState engine;  ///< rain and the flow engine's own state
   std::vector<float> maps;
   double next_output_s = 0;
   double last_sample_s = 0;

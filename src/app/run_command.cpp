@@ -67,6 +67,8 @@ scenario::Scenario build_scenario(const RunArgs& a) {
     scenario::set_from_text(s, kv.substr(0, eq), kv.substr(eq + 1), "--set");
   }
   scenario::validate(s);
+  s.output_every_fitted = s.output_every_s <= 0;
+  if (s.output_every_fitted) s.output_every_s = scenario::resolved_output_every_s(s);
   return s;
 }
 
@@ -146,6 +148,88 @@ void write_text(const fs::path& path, const std::string& text) {
   file.commit();
 }
 
+/// The paper's 3D SPH (run.engine = "sph3d"): solver, memory check, carpet, coupling and hand-off.
+void set_up_sph3d(RunSetup& setup, backends::Backend backend, std::unique_ptr<rain::RainModel> rain_model, double budget,
+                  double rain_water_m3, double storm_depth_m) {
+  const scenario::Scenario& sc = setup.scenario;
+  const terrain::Terrain& terrain = setup.dem->terrain;
+  // SPH, on the same backend choice.
+  const sph::SphConfig sph_cfg = sph_config_of(sc, terrain, budget);
+  std::string& sph_backend = setup.flow_backend;
+  auto solver = backends::make_sph_solver(backend, terrain, sph_cfg, sph_backend);
+  const sph::SphRun& sph_run = solver->run();
+  std::vector<sph::InflowSource> inflow_sources = inflows_of(sc, terrain);
+  // Will the water fit? The storm's whole volume (and the inflows') as particles, before the run starts.
+  {
+    double water_m3 = rain_water_m3;
+    for (const auto& f : inflow_sources) water_m3 += f.hydrograph.cumulative_volume_m3(1e30);
+    const terrain::RunMemoryModel model;
+    const double particles = water_m3 / physics::to_m3(sph_run.particle_volume);
+    const bool on_gpu = sph_backend.rfind("cuda", 0) == 0 || sph_backend.find(": cuda") != std::string::npos;
+    const double per = on_gpu ? model.device_bytes_per_particle : model.bytes_per_particle;
+    const auto estimate = terrain::estimate_run_memory(terrain.nx(), terrain.ny(), terrain.dx, terrain.dy, model, sph_run.spacing_m);
+    const double grids = estimate.bytes - static_cast<double>(estimate.particles) * model.bytes_per_particle;  // all but particles
+    const double have = on_gpu ? static_cast<double>(backends::gpu_status().device_memory_bytes) : budget;
+    const double need = particles * per + (on_gpu ? 0.0 : grids);
+    if (have > 0 && need > have)
+      throw ConfigError(fmt::format("sph.spacing_m = {} m: the storm's {:.4g} m3 of water make {:.3g} particles needing {} of {} memory, "
+                                    "and {} is available; expected a coarser spacing (at least {:.3g} m) or a smaller storm",
+                                    sph_run.spacing_m, water_m3, particles, human_bytes(need), on_gpu ? "device" : "host",
+                                    human_bytes(have), sph_run.spacing_m * std::cbrt(need / have)));
+    std::cerr << fmt::format("rainflood: up to {:.3g} particles for {:.4g} m3 of water: about {} ({:.3g} particles per GiB)\n",
+                             particles, water_m3, human_bytes(particles * per), terrain::particles_per_gib(per));
+  }
+  carpet::CarpetConfig carpet_cfg;
+  carpet_cfg.cells_per_dem_cell = static_cast<int>(sc.carpet_cells_per_dem_cell);
+  auto carpet = backends::make_carpet(backend, terrain, carpet_cfg, sph_run.spacing_m);
+  auto coupling = std::make_unique<pipeline::Coupling>(terrain, std::move(rain_model), std::move(solver),
+                                                       sph::InflowSet(std::move(inflow_sources), sph_run.particle_volume),
+                                                       static_cast<std::uint64_t>(sc.seed));
+  coupling->set_carpet(carpet.get());
+  coupling->set_hand_off(backends::make_hand_off(terrain, coupling->rain(), coupling->sph(), carpet.get()));
+  if (storm_depth_m > 0) {
+    const double particle_depth = physics::to_m3(sph_run.particle_volume) / (terrain.dx * terrain.dy);
+    if (storm_depth_m < particle_depth)
+      std::cerr << fmt::format("rainflood: warning: the storm's {:.1f} mm make less than one particle per DEM cell (one particle = "
+                               "{:.1f} mm over a cell): a cell's rain stays in its remainder, outside the flow and the depth maps, "
+                               "until it makes a whole particle. A smaller sph.spacing_m, or run.engine = \"shallow\", resolves it\n",
+                               1000 * storm_depth_m, 1000 * particle_depth);
+  }
+  std::cerr << "rainflood: carpet " << carpet->backend_name() << "\n";
+  setup.engine = pipeline::make_sph3d_engine(std::move(coupling), std::move(carpet), terrain);
+}
+
+/// The shallow-water engine (run.engine = "shallow", the default): CPU solver (its CUDA backend is not
+/// built yet), memory check, inflows as mass.
+void set_up_shallow(RunSetup& setup, backends::Backend backend, std::unique_ptr<rain::RainModel> rain_model, double budget) {
+  const scenario::Scenario& sc = setup.scenario;
+  const terrain::Terrain& terrain = setup.dem->terrain;
+  if (backend == backends::Backend::Cuda)
+    throw BackendUnavailable("run.backend = \"cuda\": the shallow-water engine has no CUDA backend yet; expected run.backend = "
+                             "\"cpu\" or \"auto\", or run.engine = \"sph3d\" for the 3D engine on the GPU");
+  shallow::ShallowConfig c;
+  c.manning_n = sc.manning_n;
+  c.cfl = sc.sw_cfl;
+  c.resolution_m = sc.sw_resolution_m;
+  c.birth_depth_m = sc.sw_birth_depth_m;
+  c.smoothing_ratio = sc.sw_smoothing_ratio;
+  c.viscosity_alpha = sc.sw_viscosity_alpha;
+  c.edges_open = sc.edges == "open";
+  c.nodata_open = sc.nodata == "open";
+  const shallow::MemoryEstimate need = shallow::estimate_memory(terrain.nx(), terrain.ny(), terrain.dx, terrain.dy, c.resolution_m);
+  if (need.bytes > budget)
+    throw ConfigError(fmt::format("shallow.resolution_m = {} m: up to {:.3g} particles (every cell wet) need {} of host memory and {} "
+                                  "is available; expected a coarser resolution (at least {:.3g} m) or run.memory_limit_gib",
+                                  need.resolution_m, need.particles, human_bytes(need.bytes), human_bytes(budget),
+                                  need.resolution_m * std::sqrt(need.bytes / budget)));
+  setup.notes.push_back(fmt::format("up to {:.3g} particles (every cell wet at {:.3g} m): about {}", need.particles, need.resolution_m,
+                                    human_bytes(need.bytes)));
+  setup.flow_backend = backend == backends::Backend::Auto ? "auto: cpu-openmp (the shallow-water engine's CUDA backend is not built yet)"
+                                                          : "cpu-openmp";
+  auto solver = shallow::make_cpu_solver(terrain, c);
+  setup.engine = pipeline::make_shallow_engine(terrain, std::move(rain_model), std::move(solver), inflows_of(sc, terrain));
+}
+
 }  // namespace
 
 RunSetup set_up_run(const RunArgs& args) {
@@ -180,60 +264,21 @@ RunSetup set_up_run(const RunArgs& args) {
   const double rain_area_m2 = rain_setup.rain_area_m2();
   auto rain_model = backends::make_rain_model(backend, std::move(rain_setup), std::move(storm), terrain::dry_surface(terrain),
                                               static_cast<float>(terrain.dx), static_cast<float>(terrain.dy), rain_backend);
-  // SPH, on the same backend choice.
   const double budget = sc.memory_limit_gib > 0 ? sc.memory_limit_gib * 1073741824.0
                                                 : 0.8 * static_cast<double>(terrain::available_memory_bytes());
-  const sph::SphConfig sph_cfg = sph_config_of(sc, terrain, budget > 0 ? budget : 8e9);
-  std::string& sph_backend = setup.sph_backend;
-  auto solver = backends::make_sph_solver(backend, terrain, sph_cfg, sph_backend);
-  const sph::SphRun& sph_run = solver->run();
-  std::vector<sph::InflowSource> inflow_sources = inflows_of(sc, terrain);
-  // Will the water fit? The storm's whole volume (and the inflows') as particles, before the run starts.
-  {
-    double water_m3 = storm_m3 + storm_depth_m * rain_area_m2;
-    for (const auto& f : inflow_sources) water_m3 += f.hydrograph.cumulative_volume_m3(1e30);
-    const terrain::RunMemoryModel model;
-    const double particles = water_m3 / physics::to_m3(sph_run.particle_volume);
-    const bool on_gpu = sph_backend.rfind("cuda", 0) == 0 || sph_backend.find(": cuda") != std::string::npos;
-    const double per = on_gpu ? model.device_bytes_per_particle : model.bytes_per_particle;
-    const auto estimate = terrain::estimate_run_memory(terrain.nx(), terrain.ny(), terrain.dx, terrain.dy, model, sph_run.spacing_m);
-    const double grids = estimate.bytes - static_cast<double>(estimate.particles) * model.bytes_per_particle;  // all but particles
-    const double have = on_gpu ? static_cast<double>(backends::gpu_status().device_memory_bytes) : budget;
-    const double need = particles * per + (on_gpu ? 0.0 : grids);
-    if (have > 0 && need > have)
-      throw ConfigError(fmt::format("sph.spacing_m = {} m: the storm's {:.4g} m3 of water make {:.3g} particles needing {} of {} memory, "
-                                    "and {} is available; expected a coarser spacing (at least {:.3g} m) or a smaller storm",
-                                    sph_run.spacing_m, water_m3, particles, human_bytes(need), on_gpu ? "device" : "host",
-                                    human_bytes(have), sph_run.spacing_m * std::cbrt(need / have)));
-    std::cerr << fmt::format("rainflood: up to {:.3g} particles for {:.4g} m3 of water: about {} ({:.3g} particles per GiB)\n",
-                             particles, water_m3, human_bytes(particles * per), terrain::particles_per_gib(per));
+  if (sc.engine == "shallow") {
+    set_up_shallow(setup, backend, std::move(rain_model), budget > 0 ? budget : 8e9);
+  } else {
+    set_up_sph3d(setup, backend, std::move(rain_model), budget > 0 ? budget : 8e9, storm_m3 + storm_depth_m * rain_area_m2,
+                 storm_depth_m);
   }
-  carpet::CarpetConfig carpet_cfg;
-  carpet_cfg.cells_per_dem_cell = static_cast<int>(sc.carpet_cells_per_dem_cell);
-  setup.carpet = backends::make_carpet(backend, terrain, carpet_cfg, sph_run.spacing_m);
-  carpet::Carpet& carpet = *setup.carpet;
-  setup.coupling = std::make_unique<pipeline::Coupling>(terrain, std::move(rain_model), std::move(solver),
-                                                        sph::InflowSet(std::move(inflow_sources), sph_run.particle_volume),
-                                                        static_cast<std::uint64_t>(sc.seed));
-  pipeline::Coupling& run = *setup.coupling;
-  run.set_carpet(&carpet);
-  run.set_hand_off(backends::make_hand_off(terrain, run.rain(), run.sph(), &carpet));
-  if (storm_depth_m > 0) {
-    const double storm_depth = storm_depth_m;
-    const double particle_depth = physics::to_m3(sph_run.particle_volume) / (terrain.dx * terrain.dy);
-    if (storm_depth < particle_depth)
-      std::cerr << fmt::format("rainflood: warning: the storm's {:.1f} mm make less than one particle per DEM cell (one particle = "
-                               "{:.1f} mm over a cell): a cell's rain stays in its remainder, outside the flow and the depth maps, "
-                               "until it makes a whole particle. A smaller sph.spacing_m resolves it\n",
-                               1000 * storm_depth, 1000 * particle_depth);
-  }
-  std::cerr << "rainflood: rain backend " << rain_backend << "; SPH backend " << sph_backend << "; carpet "
-            << carpet.backend_name() << "; hand-off on the " << run.hand_off().where() << "\n";
-  std::cerr << fmt::format("rainflood: particle spacing s = {:.3f} m (V = {:.4g} m3), h = {:.3f} m, c = {:.1f} m/s, "
-                           "carpet {} x {} cells of {:.3f} m\n",
-                           sph_run.spacing_m, physics::to_m3(sph_run.particle_volume), sph_run.params.kernel.h,
-                           sph_run.sound_speed_m_s, carpet.nx(), carpet.ny(), carpet.cell_dx());
-
+  if (sc.output_every_fitted)
+    std::cerr << fmt::format("rainflood: run.output_every_s not set: writing every {:g} s (the run's length over ten, at most 600 s)\n",
+                             sc.output_every_s);
+  for (const auto& note : setup.notes) std::cerr << "rainflood: " << note << "\n";
+  std::cerr << "rainflood: rain backend " << rain_backend << "; " << setup.engine->name() << " flow backend " << setup.flow_backend
+            << "\n";
+  std::cerr << "rainflood: " << setup.engine->describe() << "\n";
   return setup;
 }
 
@@ -244,11 +289,9 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   const gis::Dem& dem = *setup.dem;
   const terrain::Terrain& terrain = dem.terrain;
   const fs::path out(sc.out);
-  carpet::Carpet& carpet = *setup.carpet;
-  pipeline::Coupling& run = *setup.coupling;
-  const sph::SphRun& sph_run = run.sph().run();
+  pipeline::FlowEngine& run = *setup.engine;
   const std::string& rain_backend = setup.rain_backend;
-  const std::string& sph_backend = setup.sph_backend;
+  const std::string& flow_backend = setup.flow_backend;
   products::FloodMaps maps(terrain, sc.arrival_threshold_m);
   ensure_output_dir(out);
 
@@ -263,7 +306,8 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   nc_opt.run_start_iso8601 = "1970-01-01T00:00:00Z";
   nc_opt.history = history;
   Checkpoint resume;
-  double next_output = sc.output_every_s;
+  const double output_every = scenario::resolved_output_every_s(sc);
+  double next_output = output_every;
   double last_sample = 0;
   double last_slice = 0;
   std::vector<std::string> rows;
@@ -271,11 +315,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   std::unique_ptr<gis::NetcdfSeriesWriter> nc;
   if (resuming) {
     resume = read_checkpoint(out / k_checkpoint);
-    run.rain()->restore_state(resume.rain);
-    run.sph().restore_state(resume.sph);
-    run.inflows_mutable().restore_state(resume.inflow);
-    run.restore_state(resume.coupling);
-    carpet.restore_state(resume.carpet);
+    run.restore_state(resume.engine);
     maps.restore_state(resume.maps);
     next_output = resume.next_output_s;
     last_sample = resume.last_sample_s;
@@ -294,7 +334,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   auto to_input = [&](const core::Grid<float>& g) { return dem.transfer.to_input(g, gis::Resampling::Bilinear); };
   double ratio = 1.0;
   auto current_state = [&]() {
-    return products::water_state(terrain, carpet.depth_on_dem(), products::cell_speed(terrain, run.particles()), sc.wet_threshold_m);
+    return products::water_state(terrain, run.depth_on_dem(), run.speed_on_dem(), sc.wet_threshold_m);
   };
   auto write_output = [&](double t, const products::WaterState& st) {
     const auto d = to_input(st.depth), w = to_input(st.wse), v = to_input(st.speed);
@@ -304,10 +344,13 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
     const double depth_volume = products::volume_under(terrain, st.depth);
     const double held = physics::to_m3(b.held);
     ratio = held > 0 ? depth_volume / held : (depth_volume > 0 ? INFINITY : 1.0);
-    if (held > 0 && (ratio < 0.9 || ratio > 1.1))
-      std::cerr << fmt::format("\nrainflood: warning: at t = {:.0f} s the volume under the depth map ({:.4g} m3) is {:.2f} x the SPH water "
-                               "({:.4g} m3); expected 0.9..1.1 (the depth resolution is about s = {:.2f} m)\n",
-                               t, depth_volume, ratio, held, sph_run.spacing_m);
+    // The shallow engine's depth map holds the particles' volume by construction (2 % allowed); the 3D
+    // engine's carpet resolves depth to about the particle spacing (10 %).
+    const double allowed = run.name() == "shallow" ? 0.02 : 0.1;
+    if (held > 0 && std::fabs(ratio - 1.0) > allowed)
+      std::cerr << fmt::format("\nrainflood: warning: at t = {:.0f} s the volume under the depth map ({:.4g} m3) is {:.3f} x the "
+                               "particles' water ({:.4g} m3); expected {:.2f}..{:.2f} (the depth resolution is about {:.2f} m)\n",
+                               t, depth_volume, ratio, held, 1 - allowed, 1 + allowed, run.resolution_m());
     rows.push_back(balance_row(t, b, depth_volume, ratio));
     std::string csv = std::string(k_balance_header) + "\n";
     for (const auto& r : rows) csv += r + "\n";
@@ -315,11 +358,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   };
   auto checkpoint = [&](double wall_now) {
     Checkpoint c;
-    c.rain = run.rain()->save_state();
-    c.sph = run.sph().save_state();
-    c.inflow = run.inflows().save_state();
-    c.coupling = run.save_state();
-    c.carpet = carpet.save_state();
+    c.engine = run.save_state();
     c.maps = maps.save_state();
     c.next_output_s = next_output;
     c.last_sample_s = last_sample;
@@ -335,11 +374,11 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   Progress progress(end);
   auto counts = [&]() {
     const pipeline::WaterBalance b = run.balance();
-    return fmt::format("{} particles | water {:.4g} m3 | balance error {:.2g} m3", run.sph().particle_count(),
+    return fmt::format("{} particles | water {:.4g} m3 | balance error {:.2g} m3", run.particle_count(),
                        physics::to_m3(b.held), b.error_m3());
   };
   while (run.time() < end - 1e-9 && !stop_requested()) {
-    const double dt = run.rain()->max_step(std::min({sc.rain_dt_s, next_output - run.time(), end - run.time()}));
+    const double dt = run.rain().max_step(std::min({sc.rain_dt_s, next_output - run.time(), end - run.time()}));
     const pipeline::CoupledStep step = run.step(dt);
     const bool output_due = run.time() >= next_output - 1e-9;
     if (step.sph_substeps > 0 || output_due) {
@@ -350,7 +389,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
       }
       if (output_due) {
         write_output(run.time(), state);
-        next_output += sc.output_every_s;
+        next_output += output_every;
         checkpoint(wall_before + progress.wall_seconds());
       }
     }
@@ -385,9 +424,10 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   j["interrupted"] = interrupted;
   j["simulated_time_s"] = run.time();
   j["wall_time_s"] = wall_before + progress.wall_seconds();
-  j["backend"] = {{"rain", rain_backend}, {"sph", sph_backend}};
-  j["particles"] = {{"now", run.sph().particle_count()}, {"born", run.births()}, {"outflow", run.sph().outflow_count()}};
-  j["particle_spacing_m"] = sph_run.spacing_m;
+  j["engine"] = run.name();
+  j["backend"] = {{"rain", rain_backend}, {"flow", flow_backend}};
+  j["particles"] = {{"now", run.particle_count()}, {"born", run.births()}};
+  j["particle_spacing_m"] = run.resolution_m();
   j["volume_m3"] = {{"rain_in", physics::to_m3(b.rain_delivered)},         {"inflow_in", physics::to_m3(b.inflow_delivered)},
                     {"water_held", physics::to_m3(b.held)},                {"outflow", physics::to_m3(b.outflow)},
                     {"counter_remainder", physics::to_m3(b.matrix_remainder + b.inflow_remainder)},

@@ -1,13 +1,15 @@
 #pragma once
 // The run a scenario describes, built once for `rainflood run` and for the preview's `preview` and
-// `render`: the DEM, the storm, and rain, SPH and carpet on the chosen backend, after the memory check.
+// `render`: the DEM, the storm, rain and the flow engine (run.engine: shallow-water or 3D SPH) on the
+// chosen backend, after the memory check.
+
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "app/commands.hpp"
-#include "carpet/carpet.hpp"
 #include "gis/dem_reader.hpp"
-#include "pipeline/coupling.hpp"
+#include "pipeline/flow_engine.hpp"
 #include "scenario/scenario.hpp"
 
 namespace rainflood::app {
@@ -16,9 +18,9 @@ struct RunSetup {
   scenario::Scenario scenario;
   std::unique_ptr<gis::Dem> dem;  ///< owns the terrain the coupling refers to
   std::string rain_backend;
-  std::string sph_backend;
-  std::unique_ptr<carpet::Carpet> carpet;
-  std::unique_ptr<pipeline::Coupling> coupling;  ///< with the carpet and the backend's hand-off set
+  std::string flow_backend;  ///< the engine's solver, as chosen ("auto: ..." when auto chose)
+  std::unique_ptr<pipeline::FlowEngine> engine;
+  std::vector<std::string> notes;  ///< lines for the log, printed once the set-up has succeeded
 };
 
 /// Throws ConfigError (one line naming the key or file) on bad input or a run that would not fit;

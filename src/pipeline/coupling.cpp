@@ -122,15 +122,17 @@ WaterBalance Coupling::sph_side_balance() const {
   return b;
 }
 
+void add_rain_terms(WaterBalance& b, rain::RainModel& rain) {
+  const rain::RainTotals t = rain.totals();
+  b.rain_delivered = t.delivered;
+  b.rain_in_flight = t.in_flight;
+  b.rain_outside = t.outside;
+  b.matrix_remainder = t.delivered - t.drained;
+}
+
 WaterBalance Coupling::balance() {
   WaterBalance b = sph_side_balance();
-  if (m_rain) {
-    const rain::RainTotals t = m_rain->totals();
-    b.rain_delivered = t.delivered;
-    b.rain_in_flight = t.in_flight;
-    b.rain_outside = t.outside;
-    b.matrix_remainder = t.delivered - t.drained;
-  }
+  if (m_rain) add_rain_terms(b, *m_rain);
   return b;
 }
 

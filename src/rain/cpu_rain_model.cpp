@@ -64,6 +64,22 @@ public:
     return births;
   }
 
+  core::Grid<physics::VolumeCount> drain_volume(const core::Grid<std::uint8_t>& take, physics::VolumeCount min_volume) override {
+    core::Grid<physics::VolumeCount> out(m_volume.nx, m_volume.ny, 0);
+    std::uint64_t drained = 0;
+    const auto cells = static_cast<std::int64_t>(m_volume.size());
+#pragma omp parallel for schedule(static) reduction(+ : drained)
+    for (std::int64_t c = 0; c < cells; ++c) {
+      const physics::VolumeCount v = m_volume.data[c];
+      if (v == 0 || (!take.data[c] && v < min_volume)) continue;
+      out.data[c] = v;
+      m_volume.data[c] = 0;
+      drained += v;
+    }
+    m_drained += drained;
+    return out;
+  }
+
 protected:
   void save_arrays(RainState& st) override {
     st.drops = read_drops();

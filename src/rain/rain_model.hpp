@@ -69,6 +69,11 @@ public:
   /// hit, DESIGN.md §6): per cell floor(volume / particle_volume) births; the remainder stays.
   /// @return births per cell on the terrain grid
   [[nodiscard]] virtual core::Grid<std::uint32_t> drain_particles(physics::VolumeCount particle_volume) = 0;
+  /// Rain as mass (the shallow-water engine): takes the whole volume of every cell where take[c] is 1
+  /// (it holds water to add it to), and of every other cell holding at least min_volume (a birth).
+  /// @return the volume taken per cell [counts]; drained() grows by its sum
+  [[nodiscard]] virtual core::Grid<physics::VolumeCount> drain_volume(const core::Grid<std::uint8_t>& take,
+                                                                      physics::VolumeCount min_volume) = 0;
   /// The whole state, and back (a checkpoint and its resume continue bit for bit on the CPU).
   [[nodiscard]] RainState save_state();
   void restore_state(const RainState& state);

@@ -107,9 +107,11 @@ std::vector<Parameter> build() {
   r.push_back(text("dem.crs", "text", &Scenario::crs, "", {}, "CRS for a DEM without one (EPSG:32633, PROJ string or WKT)"));
   r.push_back(text("run.out", "text", &Scenario::out, "rainflood_run", {}, "output folder (relative to the working directory)"));
   r.push_back(text("run.backend", "choice", &Scenario::backend, "auto", {"auto", "cpu", "cuda"}, "where rain and SPH run"));
+  r.push_back(text("run.engine", "choice", &Scenario::engine, "shallow", {"shallow", "sph3d"},
+                   "the flow engine: depth-integrated SPH for terrain at the DEM's resolution (shallow), or the paper's 3D SPH for splashes and local 3D detail (sph3d)"));
   r.push_back(number("run.end_hours", "h", &Scenario::end_hours, 2.0, 0, 720, true, "simulated time"));
   r.push_back(number("run.rain_dt_s", "s", &Scenario::rain_dt_s, 0.1, 0, 10, true, "rain step; the SPH sub-steps inside it as its stability demands"));
-  r.push_back(number("run.output_every_s", "s", &Scenario::output_every_s, 600.0, 0, 1e7, true, "time between slices of flood.nc and rows of mass_balance.csv"));
+  r.push_back(number("run.output_every_s", "s", &Scenario::output_every_s, 0.0, 0, 1e7, false, "time between slices of flood.nc and rows of mass_balance.csv; 0 = the run's length over ten, at most 600 s"));
   r.push_back(number("run.memory_limit_gib", "GiB", &Scenario::memory_limit_gib, 0.0, 0, 1e6, false, "memory the run may use; 0 = what is available"));
   r.push_back(number("run.seed", "", &Scenario::seed, 1, 0, 4294967295.0, false, "random seed (drop velocities, birth positions)"));
   r.push_back(number("rain.intensity_mm_h", "mm/h", &Scenario::rain_mm_h, 50.0, 0, 500, false, "constant rain intensity"));
@@ -135,11 +137,16 @@ std::vector<Parameter> build() {
   r.push_back(flag("sph.surface_tension", &Scenario::surface_tension, false, "colour-field surface tension (paper Fig. 8)"));
   r.push_back(number("sph.sigma_n_m", "N/m", &Scenario::sigma_n_m, 0.0728, 0, 1000, false, "surface-tension coefficient"));
   r.push_back(number("sph.restitution", "", &Scenario::restitution, 0.2, 0, 1, false, "normal velocity kept after a bed reflection"));
-  r.push_back(number("sph.manning_n", "s/m^(1/3)", &Scenario::manning_n, 0.03, 0, 1, false, "bed friction; 0 = frictionless"));
+  r.push_back(number("sph.manning_n", "s/m^(1/3)", &Scenario::manning_n, 0.03, 0, 1, false, "bed friction (both engines); 0 = frictionless"));
   r.push_back(text("sph.manning_raster", "file", &Scenario::manning_raster, "", {}, "raster of Manning's n per cell (roads, fields); its nodata cells take sph.manning_n"));
   r.push_back(number("sph.cfl", "", &Scenario::cfl, 0.4, 0, 1, true, "dt <= cfl h / (c + |v|max)"));
-  r.push_back(text("sph.edges", "choice", &Scenario::edges, "open", {"open", "closed"}, "domain edges: outflow or walls"));
-  r.push_back(text("sph.nodata", "choice", &Scenario::nodata, "open", {"open", "closed"}, "nodata cells: outflow or walls"));
+  r.push_back(text("sph.edges", "choice", &Scenario::edges, "open", {"open", "closed"}, "domain edges: outflow or walls (both engines)"));
+  r.push_back(text("sph.nodata", "choice", &Scenario::nodata, "open", {"open", "closed"}, "nodata cells: outflow or walls (both engines)"));
+  r.push_back(number("shallow.resolution_m", "m", &Scenario::sw_resolution_m, 0.0, 0, 1e5, false, "shallow engine: the particle spacing that splitting and merging keep; 0 = the DEM cell"));
+  r.push_back(number("shallow.birth_depth_m", "m", &Scenario::sw_birth_depth_m, 0.001, 1e-6, 1, false, "shallow engine: a dry cell's rain becomes a particle at this depth over the cell"));
+  r.push_back(number("shallow.cfl", "", &Scenario::sw_cfl, 0.3, 0.01, 1, false, "shallow engine: dt <= cfl h / (|u| + sqrt(g d))"));
+  r.push_back(number("shallow.smoothing_ratio", "", &Scenario::sw_smoothing_ratio, 1.3, 1, 2.5, false, "shallow engine: h = ratio x sqrt(V / d) (about 20 neighbours at 1.3)"));
+  r.push_back(number("shallow.viscosity_alpha", "", &Scenario::sw_viscosity_alpha, 1.0, 0, 5, false, "shallow engine: Monaghan's artificial viscosity (the stabilising term)"));
   r.push_back(number("carpet.cells_per_dem_cell", "", &Scenario::carpet_cells_per_dem_cell, 4, 1, 16, false, "carpet cells per DEM cell side"));
   r.push_back(number("products.arrival_threshold_m", "m", &Scenario::arrival_threshold_m, 0.05, 0, 100, true, "arrival time and duration count depth above this"));
   r.push_back(number("products.wet_threshold_m", "m", &Scenario::wet_threshold_m, 0.005, 0, 100, false, "water-surface elevation is written where depth exceeds this"));
@@ -185,11 +192,16 @@ void validate(const Scenario& s) {
   const int storms = !s.hyetograph.empty() + !s.rain_grid.empty() + !s.rain_grid_list.empty();
   if (storms > 1)
     throw ConfigError("scenario: rain.hyetograph, rain.grid and rain.grid_list exclude each other; " + std::to_string(storms) + " are set");
-  if (s.output_every_s > s.end_hours * 3600.0)
+  if (s.output_every_s > 0 && s.output_every_s > s.end_hours * 3600.0)
     throw ConfigError("scenario: run.output_every_s = " + core::format_number(s.output_every_s) + " s is longer than the run (" +
                       core::format_number(s.end_hours * 3600.0) + " s); expected <= run.end_hours x 3600");
   for (const auto& f : s.inflows)
     if (f.hydrograph.empty()) throw ConfigError("scenario: inflow '" + f.name + "': hydrograph is not set; expected a CSV file");
+}
+
+double resolved_output_every_s(const Scenario& s) {
+  if (s.output_every_s > 0) return s.output_every_s;
+  return std::min(600.0, s.end_hours * 3600.0 / 10.0);
 }
 
 std::string to_toml(const Scenario& s) {

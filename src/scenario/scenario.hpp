@@ -24,9 +24,11 @@ struct Scenario {
   // [run]
   std::string out = "rainflood_run";
   std::string backend = "auto";
+  std::string engine = "shallow";  ///< "shallow" (depth-integrated SPH) or "sph3d" (the paper's 3D SPH)
   double end_hours = 2.0;
   double rain_dt_s = 0.1;
-  double output_every_s = 600.0;
+  double output_every_s = 0.0;  ///< 0 = the run's length over ten, at most 600 s (resolved_output_every_s)
+  bool output_every_fitted = false;  ///< output_every_s was 0 and has been fitted to the run (not a key)
   double memory_limit_gib = 0.0;
   std::int64_t seed = 1;
   // [rain]
@@ -53,6 +55,12 @@ struct Scenario {
   std::string manning_raster;  ///< Manning's n per cell (a raster); its nodata cells take manning_n
   double cfl = 0.4;
   std::string edges = "open", nodata = "open";
+  // [shallow]
+  double sw_resolution_m = 0.0;
+  double sw_birth_depth_m = 0.001;
+  double sw_cfl = 0.3;
+  double sw_smoothing_ratio = 1.3;
+  double sw_viscosity_alpha = 1.0;
   // [carpet]
   std::int64_t carpet_cells_per_dem_cell = 4;
   // [products]
@@ -88,6 +96,9 @@ void set_from_text(Scenario& s, const std::string& key, const std::string& text,
 
 /// Checks what single values cannot: a DEM is given, rain ends after it starts, ...
 void validate(const Scenario& s);
+
+/// run.output_every_s as the run uses it: the value set, or for 0 the run's length over ten, at most 600 s.
+double resolved_output_every_s(const Scenario& s);
 
 /// The scenario as TOML with every parameter resolved (the "scenario as run").
 std::string to_toml(const Scenario& s);

@@ -21,7 +21,7 @@
 
 #include "backends/backend.hpp"
 #include "carpet/carpet.hpp"
-#include "pipeline/coupling.hpp"
+#include "pipeline/flow_engine.hpp"
 #include "rain/rain_setup.hpp"
 #include "sph/solver.hpp"
 #include "terrain/sample_dems.hpp"
@@ -71,9 +71,11 @@ void table_one(int frames, int w, int h, int warmup) {
       const double particle_spacing = solver->run().spacing_m;
       carpet::CarpetConfig cc;
       auto carpet = backends::make_carpet(backends::Backend::Auto, t, cc, particle_spacing);
-      pipeline::Coupling run(t, std::move(rain), std::move(solver), sph::InflowSet({}, 0), 1);
-      run.set_carpet(carpet.get());
-      run.set_hand_off(backends::make_hand_off(t, run.rain(), run.sph(), carpet.get()));
+      auto coupling = std::make_unique<pipeline::Coupling>(t, std::move(rain), std::move(solver), sph::InflowSet({}, 0), 1);
+      coupling->set_carpet(carpet.get());
+      coupling->set_hand_off(backends::make_hand_off(t, coupling->rain(), coupling->sph(), carpet.get()));
+      const auto engine = pipeline::make_sph3d_engine(std::move(coupling), std::move(carpet), t);
+      pipeline::FlowEngine& run = *engine;
       run.set_stage_timing(true);
       RenderOptions opt;
       opt.show_particles = m.particles;
@@ -97,7 +99,7 @@ void table_one(int frames, int w, int h, int warmup) {
         stages.sph += st.seconds.sph;
         stages.carpet += st.seconds.carpet;
         const auto a = Clock::now();
-        fb.capture(run, *carpet, m.particles, f);
+        fb.capture(run, m.particles, f);
         read_s += seconds_since(a);
         const auto b = Clock::now();
         r.draw(fb.frame_data(""), cam, w, h);
@@ -106,7 +108,7 @@ void table_one(int frames, int w, int h, int warmup) {
       }
       const double wall = seconds_since(t0);
       std::printf("%-4d %-14s %8.1f %10lld %8zu %9.2f %9.2f %9.2f %9.2f %9.2f\n", k, m.name, frames / wall,
-                  static_cast<long long>(run.sph().particle_count()), fb.drop_count(), 1e3 * stages.rain / frames, 1e3 * stages.sph / frames,
+                  static_cast<long long>(run.particle_count()), fb.drop_count(), 1e3 * stages.rain / frames, 1e3 * stages.sph / frames,
                   1e3 * stages.carpet / frames, 1e3 * read_s / frames, 1e3 * draw_s / frames);
       std::fflush(stdout);
     }

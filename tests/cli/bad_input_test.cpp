@@ -127,6 +127,7 @@ TEST(BadDem, ElevationOutOfRange) {
 }
 
 TEST(BadDem, TooLargeForMemory) {
+  RAINFLOOD_NEEDS_SHARED("dems/mongon_peru_aster_30m.tif");
   TempDir d("bad");
   // A VRT that declares 300000 x 300000 cells over a small real file: only the header is read.
   std::ofstream(d / "huge.vrt") << "<VRTDataset rasterXSize=\"300000\" rasterYSize=\"300000\">\n"

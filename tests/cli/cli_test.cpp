@@ -27,6 +27,7 @@ TEST(Cli, VersionNamesCommitAndBackends) {
 }
 
 TEST(Cli, InfoOnEveryRealDem) {
+  RAINFLOOD_NEEDS_SHARED("dems");
   for (const auto& e : std::filesystem::directory_iterator(RAINFLOOD_SHARED_DEMS_DIR)) {
     if (e.path().extension() != ".tif") continue;
     SCOPED_TRACE(e.path().filename().string());
@@ -46,6 +47,7 @@ TEST(Cli, InfoOnEveryRealDem) {
 }
 
 TEST(Cli, ExportWritesBothFormatsOnTheInputCrs) {
+  RAINFLOOD_NEEDS_SHARED("dems");
   for (const char* name : {"eno_river_nc_ned_10m.tif", "fredericton_floodplain_lidar_2m.tif"}) {
     SCOPED_TRACE(name);
     TempDir out("export");

@@ -117,6 +117,7 @@ class RunOnSharedDem : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(RunOnSharedDem, EndToEnd) {
   // Coarse and short: the products, their grid and CRS, and the balance are what is checked here.
+  RAINFLOOD_NEEDS_SHARED("dems/" + GetParam());
   TempDir dir("run_shared");
   const auto dem = std::filesystem::path(RAINFLOOD_SHARED_DEMS_DIR) / GetParam();
   const auto r = run_command(k_exe + " run --dem " + quoted(dem) + " --out " + quoted(dir / "out") +
@@ -130,12 +131,16 @@ INSTANTIATE_TEST_SUITE_P(Dems, RunOnSharedDem,
                          ::testing::Values("fredericton_floodplain_lidar_2m.tif", "eno_river_nc_ned_10m.tif"),
                          [](const ::testing::TestParamInfo<std::string>& p) { return p.param.substr(0, p.param.find('_')); });
 
-TEST(Run, InterruptedAndResumedEqualsUninterrupted) {
+class ResumeEngine : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ResumeEngine, InterruptedAndResumedEqualsUninterrupted) {
   TempDir dir("run_resume");
   const auto& dem = k_valley;
-  const std::string args = " --dem " + quoted(dem) +
-                           " --rain-mm-h 200 --rain-hours 0.01 --end-hours 0.05 --output-every-s 20 --spacing-m 0.5"
-                           " --set sph.expected_depth_m=0.3";
+  // Each long enough to take well over 4 s on 2 cores.
+  const std::string args = " --dem " + quoted(dem) + " --set run.engine=" + GetParam() +
+                           (GetParam() == "sph3d" ? " --rain-mm-h 200 --rain-hours 0.01 --end-hours 0.05 --output-every-s 20 --spacing-m 0.5"
+                                                    " --set sph.expected_depth_m=0.3"
+                                                  : " --rain-mm-h 100 --rain-hours 0.1 --end-hours 0.4 --output-every-s 60");
   const auto whole = run_command(k_exe + " run" + args + " --out " + quoted(dir / "whole"));
   ASSERT_EQ(whole.exit_code, 0) << whole.output;
   // SIGTERM part-way (the run takes well over 4 s on 2 cores), then --resume.
@@ -157,6 +162,8 @@ TEST(Run, InterruptedAndResumedEqualsUninterrupted) {
   EXPECT_EQ(sa["volume_m3"], sb["volume_m3"]);
   EXPECT_EQ(sa["particles"], sb["particles"]);
 }
+
+INSTANTIATE_TEST_SUITE_P(Engines, ResumeEngine, ::testing::Values("shallow", "sph3d"));
 
 TEST(Run, AManningRasterDecidesTheRoughnessOverTheScenarioN) {
   // Two runs of the same storm: smooth raster (n = 0.01) under a rough key (0.3), and the reverse. If
@@ -201,11 +208,12 @@ TEST(Run, AManningRasterDecidesTheRoughnessOverTheScenarioN) {
 }
 
 TEST(Run, AStormSmallerThanAParticlePerCellIsWarnedAndHeldInTheRemainders) {
-  // 10 mm of rain on 8 m cells at s = 2 m (one particle = 125 mm over a cell): no cell makes a particle.
+  // The 3D engine: 10 mm of rain on 8 m cells at s = 2 m (one particle = 125 mm over a cell): no cell
+  // makes a particle.
   TempDir dir("run_small_storm");
   const auto& dem = k_valley;
   const auto r = run_command(k_exe + " run --dem " + quoted(dem) + " --out " + quoted(dir / "out") +
-                             " --rain-mm-h 100 --rain-hours 0.1 --end-hours 0.11 --output-every-s 120 --spacing-m 2");
+                             " --set run.engine=sph3d --rain-mm-h 100 --rain-hours 0.1 --end-hours 0.11 --output-every-s 120 --spacing-m 2");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("make less than one particle per DEM cell"), std::string::npos) << r.output;
   const auto summary = nlohmann::json::parse(read_text(dir / "out" / "summary.json"));
@@ -214,6 +222,26 @@ TEST(Run, AStormSmallerThanAParticlePerCellIsWarnedAndHeldInTheRemainders) {
   EXPECT_GT(v["rain_in"].get<double>(), 100.0) << "the storm fell";
   EXPECT_EQ(v["counter_remainder"].get<double>(), v["rain_in"].get<double>()) << "all of it waits in the remainders";
   EXPECT_EQ(v["error"].get<double>(), 0.0);
+}
+
+TEST(Run, TheShallowEngineTakesASmallStormAsMass) {
+  // The same 10 mm with the shallow-water engine: rain is mass, so it all flows but for at most one birth
+  // volume (1 mm over a cell) per dry cell, and the depth map holds the particles' water.
+  TempDir dir("run_small_storm_shallow");
+  const auto& dem = k_valley;
+  const auto r = run_command(k_exe + " run --dem " + quoted(dem) + " --out " + quoted(dir / "out") +
+                             " --rain-mm-h 100 --rain-hours 0.1 --end-hours 0.11");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("run.output_every_s not set"), std::string::npos) << "the output interval was fitted to the run: " << r.output;
+  const auto summary = nlohmann::json::parse(read_text(dir / "out" / "summary.json"));
+  EXPECT_EQ(summary["engine"].get<std::string>(), "shallow");
+  EXPECT_GT(summary["particles"]["born"].get<long long>(), 100);
+  const auto& v = summary["volume_m3"];
+  const double cells = 48 * 36, birth_m3 = 0.001 * 8 * 8;
+  EXPECT_LT(v["counter_remainder"].get<double>(), cells * birth_m3);
+  EXPECT_GT(v["water_held"].get<double>() + v["outflow"].get<double>(), 0.9 * v["rain_in"].get<double>());
+  EXPECT_EQ(v["error"].get<double>(), 0.0);
+  EXPECT_NEAR(summary["depth_to_sph_volume_ratio"].get<double>(), 1.0, 0.02);
 }
 
 TEST(Run, BadScenariosGetOneLineErrors) {
@@ -247,8 +275,13 @@ TEST(Run, BadScenariosGetOneLineErrors) {
       {" " + quoted(write("outside.toml", "[[inflow]]\nname = \"creek\"\nx = 1\ny = 2\nhydrograph = \"q.csv\"\n")) + " --dem " + quoted(dem),
        "inflow 'creek': (1, 2) lies outside the DEM"},
       {" --resume " + quoted(dir / "never_ran"), "scenario_as_run.toml: no such scenario file"},
-      {" --dem " + quoted(dem) + " --spacing-m 0.002 --rain-mm-h 500 --rain-hours 10 --set run.memory_limit_gib=1",
+      {" --dem " + quoted(dem) + " --set run.engine=sph3d --spacing-m 0.002 --rain-mm-h 500 --rain-hours 10 --set run.memory_limit_gib=1",
        "sph.spacing_m = 0.002 m: the storm's"},
+      {" --dem " + quoted(dem) + " --set run.engine=swe", "run.engine = \"swe\": expected shallow | sph3d"},
+      {" --dem " + quoted(dem) + " --set sph.manning_n=-0.1", "sph.manning_n = -0.1: expected >= 0 and <= 1"},
+      {" --dem " + quoted(dem) + " --set shallow.resolution_m=0.001 --set run.memory_limit_gib=1",
+       "shallow.resolution_m = 0.001 m: up to"},
+      {" --dem " + quoted(dem) + " --set shallow.cfl=0", "shallow.cfl = 0: expected >= 0.01 and <= 1"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.args);

@@ -18,9 +18,12 @@ namespace {
 
 std::vector<std::string> all_dems() {
   std::vector<std::string> out;
-  for (const char* dir : {RAINFLOOD_SHARED_DEMS_DIR, RAINFLOOD_SAMPLE_DEMS_DIR})
+  for (const char* dir : {RAINFLOOD_SHARED_DEMS_DIR, RAINFLOOD_SAMPLE_DEMS_DIR}) {
+    std::error_code missing;  // a plain clone has no ../shared: its DEMs are simply not listed
+    if (!std::filesystem::is_directory(dir, missing)) continue;
     for (const auto& e : std::filesystem::directory_iterator(dir))
       if (e.path().extension() == ".tif") out.push_back(e.path().string());
+  }
   std::sort(out.begin(), out.end());
   return out;
 }
@@ -43,7 +46,10 @@ class DemRoundTrip : public ::testing::TestWithParam<std::string> {};
 
 }  // namespace
 
-TEST(DemFiles, SharedAndSampleDemsArePresent) { EXPECT_GE(all_dems().size(), 7u); }
+TEST(DemFiles, SharedAndSampleDemsArePresent) {
+  RAINFLOOD_NEEDS_SHARED("dems");
+  EXPECT_GE(all_dems().size(), 7u);
+}
 
 TEST_P(DemRoundTrip, GeoTiffAndNetcdfReadBackIdentically) {
   const std::filesystem::path path = GetParam();
@@ -141,6 +147,7 @@ TEST_P(DemRoundTrip, GeoTiffAndNetcdfReadBackIdentically) {
 INSTANTIATE_TEST_SUITE_P(Dems, DemRoundTrip, ::testing::ValuesIn(all_dems()), test_name);
 
 TEST(DemFormats, AsciiGridVrtAndScaledIntegersReadAlike) {
+  RAINFLOOD_NEEDS_SHARED("dems/mongon_peru_aster_30m.tif");
   TempDir dir("formats");
   const auto src = std::filesystem::path(RAINFLOOD_SHARED_DEMS_DIR) / "mongon_peru_aster_30m.tif";
   const gis::Dem reference = gis::read_dem(src);

@@ -65,6 +65,7 @@ TEST(Utm, ZoneOfAPoint) {
 }
 
 TEST(Geographic, EnoRiverNad83IsWarpedToUtm17AndBack) {
+  RAINFLOOD_NEEDS_SHARED("dems/eno_river_nc_ned_10m.tif");
   const gis::Dem dem = gis::read_dem(std::filesystem::path(RAINFLOOD_SHARED_DEMS_DIR) / "eno_river_nc_ned_10m.tif");
   ASSERT_TRUE(dem.transfer.warped());
   EXPECT_EQ(dem.metric_epsg, 32617);

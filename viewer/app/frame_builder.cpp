@@ -12,14 +12,14 @@ namespace rainflood::viewer {
 FrameBuilder::FrameBuilder(const terrain::Terrain& terrain, const SceneRenderer& renderer, double drop_diameter_m, int max_new_splashes)
     : m_terrain(terrain), m_renderer(renderer), m_drop_diameter(drop_diameter_m), m_max_new_splashes(max_new_splashes) {}
 
-void FrameBuilder::capture(pipeline::Coupling& run, const carpet::Carpet& carpet, bool want_particles, int frame) {
+void FrameBuilder::capture(pipeline::FlowEngine& run, bool want_particles, int frame) {
   m_frame = frame;
-  m_depth = carpet.depth_on_dem();
+  m_depth = run.depth_on_dem();
   const terrain::Terrain& t = m_terrain;
   // Drops: local (x east, y south, z elevation) -> world; velocity north = -south.
   m_drop_xyz.clear();
   m_drop_velocity.clear();
-  if (rain::RainModel* rain = run.rain()) {
+  if (rain::RainModel* rain = &run.rain()) {
     const rain::DropSnapshot d = rain->read_drops();
     m_drop_xyz.reserve(d.x.size() * 3);
     m_drop_velocity.reserve(d.x.size() * 3);
@@ -63,14 +63,13 @@ void FrameBuilder::capture(pipeline::Coupling& run, const carpet::Carpet& carpet
   }
   m_particle_xyz.clear();
   if (want_particles) {
-    const sph::ParticleBatch& p = run.particles();
-    const double datum = run.sph().datum();
-    m_particle_xyz.reserve(p.size() * 3);
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      const Eigen::Vector3f w = m_renderer.world(p.x[i], p.y[i], p.z[i] + datum);
+    const pipeline::ParticlePoints p = run.particle_points();
+    m_particle_xyz.reserve(p.x.size() * 3);
+    for (std::size_t i = 0; i < p.x.size(); ++i) {
+      const Eigen::Vector3f w = m_renderer.world(p.x[i], p.y[i], p.z[i]);
       m_particle_xyz.insert(m_particle_xyz.end(), {w.x(), w.y(), w.z()});
     }
-    m_particle_radius = static_cast<float>(0.5 * run.sph().run().spacing_m);
+    m_particle_radius = p.radius_m;
   }
 }
 

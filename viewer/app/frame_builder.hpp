@@ -5,8 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "carpet/carpet.hpp"
-#include "pipeline/coupling.hpp"
+#include "pipeline/flow_engine.hpp"
 #include "viewer/gl/scene_renderer.hpp"
 
 namespace rainflood::viewer {
@@ -16,7 +15,7 @@ public:
   /// max_new_splashes: splashes started per frame at most (the hit cells are thinned evenly).
   FrameBuilder(const terrain::Terrain& terrain, const SceneRenderer& renderer, double drop_diameter_m, int max_new_splashes = 20000);
   /// After the simulation's steps for `frame`.
-  void capture(pipeline::Coupling& run, const carpet::Carpet& carpet, bool want_particles, int frame);
+  void capture(pipeline::FlowEngine& run, bool want_particles, int frame);
   /// The frame to draw, valid until the next capture.
   [[nodiscard]] FrameData frame_data(const std::string& overlay) const;
   [[nodiscard]] std::size_t drop_count() const { return m_drop_xyz.size() / 3; }

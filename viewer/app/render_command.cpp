@@ -38,7 +38,7 @@ int run_render(const ViewArgs& args, const std::string& /*command_line*/) {
     viewer::write_png((out / fmt::format("frame_{:05d}.png", f)).string(), target.read_rgba(), args.width, args.height);
     ++written;
     progress.update(session.time(), [&] {
-      return fmt::format("frame {}/{} | {} particles | {} drops", written, args.frames, session.run().sph().particle_count(), session.drops());
+      return fmt::format("frame {}/{} | {} particles | {} drops", written, args.frames, session.run().particle_count(), session.drops());
     });
     if (!more) break;
   }

@@ -46,15 +46,15 @@ ViewSession::ViewSession(const app::ViewArgs& a) : m_setup(app::set_up_run(a.run
   m_camera.elevation_deg = a.elevation_deg;
   m_end = m_setup.scenario.end_hours * 3600.0;
   show_overlay = !a.no_overlay;
-  m_setup.coupling->set_stage_timing(true);
+  m_setup.engine->set_stage_timing(true);
   m_last_frame = std::chrono::steady_clock::now();
 }
 
 bool ViewSession::advance(int steps) {
-  pipeline::Coupling& run = *m_setup.coupling;
+  pipeline::FlowEngine& run = *m_setup.engine;
   for (int k = 0; k < steps; ++k) {
     if (run.time() >= m_end - 1e-9) return false;
-    const double dt = run.rain()->max_step(std::min(m_setup.scenario.rain_dt_s, m_end - run.time()));
+    const double dt = run.rain().max_step(std::min(m_setup.scenario.rain_dt_s, m_end - run.time()));
     const pipeline::CoupledStep s = run.step(dt);
     m_stages.rain += s.seconds.rain;
     m_stages.sph += s.seconds.sph;
@@ -66,7 +66,7 @@ bool ViewSession::advance(int steps) {
 void ViewSession::draw(int frame, int width, int height) {
   const auto t0 = std::chrono::steady_clock::now();
   const bool particles = m_renderer->options().show_particles;
-  m_builder->capture(*m_setup.coupling, *m_setup.carpet, particles, frame);
+  m_builder->capture(*m_setup.engine, particles, frame);
   const auto t1 = std::chrono::steady_clock::now();
   m_splash_s = std::chrono::duration<double>(t1 - t0).count();
   const double since = std::chrono::duration<double>(t1 - m_last_frame).count();
@@ -76,7 +76,7 @@ void ViewSession::draw(int frame, int width, int height) {
   if (show_overlay)
     overlay = fmt::format("FPS {:.1f}  t = {:.1f} s\nSPH particles {}  drops {}  splashes {}\n"
                           "rain+CD {:.1f} ms  SPH {:.1f} ms  carpet {:.1f} ms\nsplashes+read {:.1f} ms  draw {:.1f} ms",
-                          m_fps, m_setup.coupling->time(), m_setup.coupling->sph().particle_count(), m_builder->drop_count(),
+                          m_fps, m_setup.engine->time(), m_setup.engine->particle_count(), m_builder->drop_count(),
                           m_builder->live_splashes(), 1e3 * m_stages.rain, 1e3 * m_stages.sph, 1e3 * m_stages.carpet,
                           1e3 * m_splash_s, 1e3 * m_draw_s);
   m_renderer->draw(m_builder->frame_data(overlay), m_camera, width, height);

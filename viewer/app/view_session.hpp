@@ -28,9 +28,9 @@ public:
   bool advance(int steps);
   /// Reads the state for frame number `frame` and draws it into the bound framebuffer.
   void draw(int frame, int width, int height);
-  [[nodiscard]] double time() const { return m_setup.coupling->time(); }
+  [[nodiscard]] double time() const { return m_setup.engine->time(); }
   [[nodiscard]] double end_time() const { return m_end; }
-  [[nodiscard]] pipeline::Coupling& run() { return *m_setup.coupling; }
+  [[nodiscard]] pipeline::FlowEngine& run() { return *m_setup.engine; }
   [[nodiscard]] SceneRenderer& renderer() { return *m_renderer; }
   [[nodiscard]] OrbitCamera& camera() { return m_camera; }
   [[nodiscard]] std::size_t drops() const { return m_builder->drop_count(); }

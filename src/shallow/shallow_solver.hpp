@@ -1,0 +1,122 @@
+#pragma once
+// The shallow-water (depth-integrated) SPH engine's solver (../shared/SHALLOW.md, docs/shallow.md):
+// one interface, the CPU (OpenMP) backend in cpu_shallow_solver.cpp; the CUDA backend comes later
+// (kernels/). The per-particle physics is physics/shallow_particle.hpp, shared by both.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/error.hpp"
+#include "core/grid.hpp"
+#include "physics/shallow_particle.hpp"
+#include "physics/volume_units.hpp"
+#include "sph/solver.hpp"
+#include "terrain/terrain.hpp"
+
+namespace rainflood::shallow {
+
+/// Scenario parameters of the engine (units in the names).
+struct ShallowConfig {
+  double gravity_m_s2 = 9.81;
+  double smoothing_ratio = 1.3;       ///< eta: h = eta sqrt(V / d)
+  double viscosity_alpha = 1.0;       ///< Monaghan's artificial viscosity (the stabilising term)
+  double viscosity_separating_share = 0.3;  ///< of alpha for pairs moving apart (damps a lake's noise)
+  double manning_n = 0.03;            ///< [s/m^(1/3)] where the terrain has no per-cell raster
+  double cfl = 0.3;                   ///< dt <= cfl h / (|u| + sqrt(g d))
+  double resolution_m = 0.0;          ///< particle spacing the splitting and merging aim at; 0 = the DEM cell
+  double birth_depth_m = 0.001;       ///< a dry cell's rain becomes a particle at this depth over the cell
+  double friction_depth_min_m = 1e-4; ///< the friction's depth is at least this
+  double split_area = 3.0;            ///< split a particle whose area V/d exceeds this x resolution^2
+  double merge_area = 0.2;            ///< merge a particle whose area falls below this x resolution^2
+  bool edges_open = true;             ///< domain edges: outflow (true) or walls
+  bool nodata_open = true;            ///< nodata cells: outflow (true) or walls
+};
+
+/// Particles on the host, structure of arrays, in the solver's order.
+struct Particles {
+  std::vector<float> x, y;    ///< [m] local frame
+  std::vector<float> u, v;    ///< [m/s]
+  std::vector<float> d, h;    ///< depth and smoothing length [m] of the last step (0 for new ones)
+  std::vector<physics::VolumeCount> volume;  ///< [counts of 1e-12 m^3]
+  [[nodiscard]] std::size_t size() const { return x.size(); }
+  void push(float px, float py, physics::VolumeCount vol, float pu = 0, float pv = 0);
+  void clear();
+  [[nodiscard]] physics::VolumeTotal total_volume() const;
+};
+
+/// Everything the solver needs to continue bit for bit (checkpoints).
+struct SolverState {
+  Particles particles;
+  std::vector<float> ax, ay;  ///< the last step's accelerations [m/s^2]: they bound the next step
+  physics::VolumeTotal outflow = 0;
+  double time = 0;
+  std::uint64_t steps = 0;
+  std::int64_t splits = 0, merges = 0;
+};
+
+/// What one step did.
+struct StepReport {
+  double dt = 0;              ///< [s]
+  int splits = 0, merges = 0;
+  std::int64_t left = 0;      ///< particles that left through open boundaries
+  float max_speed = 0;        ///< [m/s] after the step
+  float max_depth = 0;        ///< [m] of a particle
+};
+
+/// A NaN or Inf in the state after a step: the same error as the 3D engine's.
+using NumericalError = sph::NumericalError;
+
+class Solver {
+public:
+  virtual ~Solver() = default;
+  [[nodiscard]] virtual std::string backend_name() const = 0;
+  /// Appends particles (depth and h are estimated from the DEM cell when 0).
+  virtual void add_particles(const Particles& p) = 0;
+  /// Advances by dt [s] (at most stable_dt()).
+  virtual StepReport step(double dt) = 0;
+  /// The largest stable step [s] of the present state (CFL on the wave speed, acceleration bound).
+  [[nodiscard]] virtual double stable_dt() = 0;
+  /// 1 for every DEM cell that holds a particle centre now.
+  [[nodiscard]] virtual core::Grid<std::uint8_t> wet_cells() = 0;
+  /// Rain as mass: each cell's volume goes to the particles whose centres lie in it, in equal integer
+  /// shares (the first takes the remainder; momentum is kept, so they slow); a cell with no particle
+  /// gives birth to one at its centre holding the whole volume.
+  virtual void add_cell_volume(const core::Grid<physics::VolumeCount>& volume) = 0;
+  /// Water depth [m] per DEM cell: each particle's volume spread over the cells by a kernel normalised
+  /// to it, so the volume under the map equals the particles' (to rounding).
+  [[nodiscard]] virtual core::Grid<float> depth_map() = 0;
+  /// Depth-averaged speed [m/s] per DEM cell, volume-weighted by the same kernel (0 where dry).
+  [[nodiscard]] virtual core::Grid<float> speed_map() = 0;
+  [[nodiscard]] virtual const Particles& particles() = 0;
+  [[nodiscard]] virtual std::int64_t particle_count() const = 0;
+  [[nodiscard]] virtual physics::VolumeTotal held() const = 0;
+  [[nodiscard]] virtual physics::VolumeTotal outflow() const = 0;
+  [[nodiscard]] virtual SolverState save_state() const = 0;
+  virtual void restore_state(const SolverState& s) = 0;
+  [[nodiscard]] virtual double time() const = 0;
+  [[nodiscard]] virtual std::int64_t splits() const = 0;
+  [[nodiscard]] virtual std::int64_t merges() const = 0;
+  /// The resolution the splitting and merging keep [m].
+  [[nodiscard]] virtual double resolution_m() const = 0;
+  /// The smallest particle a dry cell gives birth to [counts].
+  [[nodiscard]] virtual physics::VolumeCount birth_volume() const = 0;
+};
+
+/// The most a run can need: every DEM cell wet, one particle per resolution cell and a half again for
+/// splits, plus the per-cell grids.
+struct MemoryEstimate {
+  double resolution_m = 0;
+  double particles = 0;
+  double bytes = 0;
+};
+/// @param resolution_m 0 = the DEM cell
+MemoryEstimate estimate_memory(int nx, int ny, double dx, double dy, double resolution_m);
+
+/// @throws ConfigError naming the shallow.* key of a value out of range
+void validate(const ShallowConfig& c);
+/// Bytes per particle of the CPU backend (arrays, sort buffers, neighbour grid share).
+double cpu_bytes_per_particle();
+std::unique_ptr<Solver> make_cpu_solver(const terrain::Terrain& terrain, const ShallowConfig& config);
+
+}  // namespace rainflood::shallow

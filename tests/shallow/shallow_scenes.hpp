@@ -1,0 +1,29 @@
+#pragma once
+// Analytic scenes for the shallow-water engine's tests and benchmark: terrains, water placed as
+// particles one per `spacing`, and a stepping loop at the solver's stable step.
+#include <functional>
+
+#include "shallow/shallow_solver.hpp"
+#include "terrain/terrain.hpp"
+
+namespace rainflood::test_support {
+
+/// nx x ny cells of `cell` m with elevation z(x, y) at the cell centres (local metres), all valid.
+terrain::Terrain flat_bottom_terrain(int nx, int ny, double cell, const std::function<double(double, double)>& z);
+
+/// Closed walls, frictionless, the DEM cell as resolution: the analytic cases' settings.
+shallow::ShallowConfig closed_config();
+
+/// Water up to surface(x, y) [m, absolute] over the terrain, as particles on a lattice of `spacing`
+/// m (cell centres of a finer grid), each holding (surface - bed) spacing^2, where that is > 0.
+shallow::Particles fill_to_surface(const terrain::Terrain& t, double spacing,
+                                   const std::function<double(double, double)>& surface,
+                                   const std::function<bool(double, double)>& inside = {});
+
+/// Steps at the solver's stable step (at most max_dt) until t_end [s]; returns the steps taken.
+long run_until(shallow::Solver& s, double t_end, double max_dt = 1.0);
+
+/// The bed the solver sees at (x, y): bilinear through the cell centres.
+double bed_at(const terrain::Terrain& t, double x, double y);
+
+}  // namespace rainflood::test_support
