@@ -5,6 +5,7 @@ add_library(rainflood_cuda STATIC
   carpet_cuda.cu
   device_hand_off.cu
   device_rates.cu
+  shallow_physics_check.cu
 )
 target_include_directories(rainflood_cuda PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(rainflood_cuda PUBLIC rainflood_core CUDA::cudart PRIVATE rainflood_warnings)

@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "app/commands.hpp"
+#include "shallow/shallow_solver.hpp"
 #include "terrain/run_memory.hpp"
 #include "app/dem_loading.hpp"
 #include "backends/backend.hpp"
@@ -33,6 +34,9 @@ int run_info(const DemArgs& args, bool json) {
   const double y_max = i.grid.gt[3];
   const double y_min = i.grid.gt[3] + i.grid.ny * i.grid.gt[5];
   const backends::GpuStatus gpu = backends::gpu_status();
+  // The default engine's bound: every cell wet, at the DEM's resolution.
+  const shallow::MemoryEstimate shallow_memory =
+      shallow::estimate_memory(dem.terrain.nx(), dem.terrain.ny(), dem.terrain.dx, dem.terrain.dy, 0.0);
 
   if (json) {
     nlohmann::json j;
@@ -48,7 +52,9 @@ int run_info(const DemArgs& args, bool json) {
                             {"columns", dem.terrain.nx()}, {"rows", dem.terrain.ny()},
                             {"cell_size_m", {dem.terrain.dx, dem.terrain.dy}}};
     j["run_memory"] = {{"bytes", i.memory.bytes}, {"particle_spacing_m", i.memory.particle_spacing_m},
-                       {"particles", i.memory.particles}, {"drops", i.memory.drops}};
+                       {"particles", i.memory.particles}, {"drops", i.memory.drops}, {"engine", "sph3d"}};
+    j["shallow_memory"] = {{"bytes", shallow_memory.bytes}, {"resolution_m", shallow_memory.resolution_m},
+                           {"particles", shallow_memory.particles}, {"engine", "shallow"}};
     j["gpu"] = {{"present", gpu.device_present}, {"name", gpu.device_name}, {"memory_bytes", gpu.device_memory_bytes}};
     const terrain::RunMemoryModel model;
     j["particles_per_gib"] = {{"cpu", terrain::particles_per_gib(model.bytes_per_particle)},
@@ -72,11 +78,14 @@ int run_info(const DemArgs& args, bool json) {
   else
     std::cout << fmt::format("simulation  on the input grid, {} x {} cells of {:.3f} x {:.3f} m\n", dem.terrain.nx(),
                              dem.terrain.ny(), dem.terrain.dx, dem.terrain.dy);
-  std::cout << fmt::format("run memory  about {} at the default particle spacing {:.2f} m "
+  std::cout << fmt::format("shallow     run.engine = \"shallow\" (the default): at most about {} for {:.3g} particles "
+                           "(every cell wet at the DEM's {:.3g} m, with room for splits)\n",
+                           human_bytes(shallow_memory.bytes), shallow_memory.particles, shallow_memory.resolution_m);
+  std::cout << fmt::format("sph3d       run.engine = \"sph3d\": about {} at the default particle spacing {:.2f} m "
                            "({} particles for 0.1 m of water over the domain, {} rain drops)\n",
                            human_bytes(i.memory.bytes), i.memory.particle_spacing_m, i.memory.particles, i.memory.drops);
   const terrain::RunMemoryModel model;
-  std::cout << fmt::format("particles   {:.3g} per GiB of host memory (CPU backend), {:.3g} per GiB of device memory (GPU)\n",
+  std::cout << fmt::format("particles   3D: {:.3g} per GiB of host memory (CPU backend), {:.3g} per GiB of device memory (GPU)\n",
                            terrain::particles_per_gib(model.bytes_per_particle),
                            terrain::particles_per_gib(model.device_bytes_per_particle));
   std::cout << fmt::format("GPU         {}{}\n", gpu.device_present ? gpu.device_name : "none (" + gpu.detail + ")",

@@ -1,5 +1,6 @@
 // The rainflood program: parses the command line, runs one subcommand, and is the only place
 // that catches errors: each is printed as one line and turned into a non-zero exit code.
+#include <algorithm>
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -156,6 +157,16 @@ int main(int argc, char** argv) {
     if (*render) return app::run_render(render_args, command_line);
     if (*preview) return app::run_preview(preview_args);
     if (*run) {
+      // No scenario, no flags: say how to start, not which key is missing.
+      if (run_args.scenario_file.empty() && run_args.resume_dir.empty() && run_args.set.empty() &&
+          std::none_of(short_options.begin(), short_options.end(), [](const CLI::Option* o) { return o->count() > 0; })) {
+        std::cout << "usage: rainflood run SCENARIO.toml [--set section.key=value ...]\n"
+                     "       rainflood run --dem DEM.tif --rain-mm-h 50 --rain-hours 1 --end-hours 3 --out DIR\n"
+                     "       rainflood run --resume DIR\n"
+                     "example: rainflood run sample_dems/demo.toml\n"
+                     "Every option: rainflood run --help; every scenario key: rainflood scenario-doc (docs/scenario.md).\n";
+        return 2;
+      }
       for (std::size_t k = 0; k < short_flags.size(); ++k)
         if (short_options[k]->count()) run_args.flags.emplace_back(short_flags[k].second, short_values[k]);
       return app::run_flood(run_args, command_line);

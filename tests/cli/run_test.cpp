@@ -244,6 +244,14 @@ TEST(Run, TheShallowEngineTakesASmallStormAsMass) {
   EXPECT_NEAR(summary["depth_to_sph_volume_ratio"].get<double>(), 1.0, 0.02);
 }
 
+TEST(Run, WithNoArgumentsPrintsAShortUsage) {
+  const auto r = run_command(k_exe + " run");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("usage: rainflood run SCENARIO.toml"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("example: rainflood run sample_dems/demo.toml"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("error"), std::string::npos) << "a usage, not an error about a missing key: " << r.output;
+}
+
 TEST(Run, BadScenariosGetOneLineErrors) {
   TempDir dir("run_bad");
   const auto& dem = k_valley;

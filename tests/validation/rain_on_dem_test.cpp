@@ -42,7 +42,8 @@ TEST(Validation, RainOnTheSampleValleySettlesAsFillSpillMerge) {
   const auto dem = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "valley_utm33n_8m_small.tif";
   const auto out = dir / "out";
   const auto r = run_command(std::string(RAINFLOOD_EXE) + " run " + quoted(toml) + " --out " + quoted(out) +
-                             " --end-hours 0.3333 --output-every-s 300 --set sph.edges=closed --set sph.nodata=closed");
+                             " --rain-mm-h 100 --rain-hours 0.0833 --end-hours 0.3333 --output-every-s 300"
+                             " --set sph.edges=closed --set sph.nodata=closed");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::ifstream in(out / "summary.json");
   const auto summary = nlohmann::json::parse(in);
