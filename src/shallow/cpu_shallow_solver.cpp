@@ -76,6 +76,7 @@ public:
   }
 
   void add_particles(const Particles& b) override {
+    m_maps_fresh = false;
     const float h0 = m_p.smoothing_ratio * std::sqrt(m_cell_area);
     for (std::size_t k = 0; k < b.size(); ++k) {
       m_s.push(b.x[k], b.y[k], b.volume[k], b.u[k], b.v[k]);
@@ -100,6 +101,7 @@ public:
   }
 
   StepReport step(double dt_d) override {
+    m_maps_fresh = false;
     StepReport r;
     r.dt = dt_d;
     const auto dt = static_cast<float>(dt_d);
@@ -122,6 +124,7 @@ public:
   }
 
   void add_cell_volume(const core::Grid<VolumeCount>& volume) override {
+    m_maps_fresh = false;
     // Particles per cell, in their present order (deterministic).
     const std::size_t cells = volume.size();
     std::vector<std::uint32_t> count(cells, 0);
@@ -161,8 +164,14 @@ public:
     }
   }
 
-  [[nodiscard]] core::Grid<float> depth_map() override { return splat(false); }
-  [[nodiscard]] core::Grid<float> speed_map() override { return splat(true); }
+  [[nodiscard]] core::Grid<float> depth_map() override {
+    refresh_maps();
+    return m_depth_map;
+  }
+  [[nodiscard]] core::Grid<float> speed_map() override {
+    refresh_maps();
+    return m_speed_map;
+  }
 
   [[nodiscard]] const Particles& particles() override { return m_s; }
   [[nodiscard]] std::int64_t particle_count() const override { return static_cast<std::int64_t>(m_s.size()); }
@@ -188,6 +197,7 @@ public:
   }
 
   void restore_state(const SolverState& s) override {
+    m_maps_fresh = false;
     m_s = s.particles;
     m_outflow = s.outflow;
     m_time = s.time;
@@ -403,6 +413,34 @@ private:
     float h_top = 0;
     for (float hh : m_s.h) h_top = std::max(h_top, hh);
     m_h_top = h_top;
+    // The largest h in each neighbour cell: a pair (i, j) interacts within h_i + h_j, so the force pass
+    // skips the cells too far for any of their particles.
+    m_cell_h.assign(static_cast<std::size_t>(m_nbx) * m_nby, 0.0f);
+    for (std::size_t c = 0; c + 1 < m_start.size(); ++c)
+      for (std::uint32_t j = m_start[c]; j < m_start[c + 1]; ++j) m_cell_h[c] = std::max(m_cell_h[c], m_s.h[j]);
+  }
+
+  /// Calls f(j) for every particle j that may lie within 2 max(h_i, h_j) of (x, y) (the support of the
+  /// force pass's pair terms), in sorted order: the neighbour cells within 2 max(h_i, max h), less those
+  /// farther than 2 max(h_i, their own max h).
+  template <class F>
+  void for_pairs(float x, float y, float hi, const F& f) const {
+    const float radius = 2.0f * std::max(hi, m_h_top);
+    const int cx0 = std::max(0, static_cast<int>(std::floor((x - radius) / m_nb_size)));
+    const int cx1 = std::min(m_nbx - 1, static_cast<int>(std::floor((x + radius) / m_nb_size)));
+    const int cy0 = std::max(0, static_cast<int>(std::floor((y - radius) / m_nb_size)));
+    const int cy1 = std::min(m_nby - 1, static_cast<int>(std::floor((y + radius) / m_nb_size)));
+    for (int cy = cy0; cy <= cy1; ++cy)
+      for (int cx = cx0; cx <= cx1; ++cx) {
+        const std::size_t c = static_cast<std::size_t>(cy) * m_nbx + cx;
+        if (m_start[c] == m_start[c + 1]) continue;
+        // Distance from (x, y) to the cell's box.
+        const float bx = std::max({0.0f, static_cast<float>(cx) * m_nb_size - x, x - static_cast<float>(cx + 1) * m_nb_size});
+        const float by = std::max({0.0f, static_cast<float>(cy) * m_nb_size - y, y - static_cast<float>(cy + 1) * m_nb_size});
+        const float reach = 2.0f * std::max(hi, m_cell_h[c]);
+        if (bx * bx + by * by >= reach * reach) continue;
+        for (std::uint32_t j = m_start[c]; j < m_start[c + 1]; ++j) f(j);
+      }
   }
 
   // --- 4. forces ----------------------------------------------------------------------------------
@@ -415,7 +453,7 @@ private:
       const float xi = m_s.x[i], yi = m_s.y[i], ui = m_s.u[i], vi = m_s.v[i];
       const float hi = m_s.h[i], di = m_s.d[i];
       float ax = 0, ay = 0;
-      const float reach = hi + m_h_top;  // 2 h_ij <= h_i + max h
+      const float reach = 2.0f * std::max(hi, m_h_top);  // the pair terms' support, 2 max(h_i, h_j)
       // One neighbour: a particle, or its mirror image across a closed edge (velocity reflected).
       auto neighbour = [&](float xj, float yj, float uj, float vj, std::uint32_t j) {
         const float rx = xj - xi, ry = yj - yi;
@@ -430,7 +468,7 @@ private:
         ay -= f * ry;
       };
       const Mirrors mirror = mirrors_for(xi, yi, reach);
-      for_near(xi, yi, reach, [&](std::uint32_t j) {
+      for_pairs(xi, yi, hi, [&](std::uint32_t j) {
         const float xj = m_s.x[j], yj = m_s.y[j], uj = m_s.u[j], vj = m_s.v[j];
         if (j != static_cast<std::uint32_t>(i)) neighbour(xj, yj, uj, vj, j);
         if (!mirror.any()) return;
@@ -602,10 +640,14 @@ private:
   /// surface (so a pond's water stays off its banks), by W normalised to 1: the volume under the map is
   /// the particles' (to rounding). A particle whose kernel meets no such cell centre keeps its volume in
   /// its own cell. A gather per cell, so deterministic. speed: the volume-weighted |u| instead.
-  core::Grid<float> splat(bool speed) {
-    core::Grid<float> out(m_p.nx, m_p.ny, 0.0f);
+  /// Both maps in one pass, once per state of the particles (a step, new water or a restore invalidates them).
+  void refresh_maps() {
+    if (m_maps_fresh) return;
+    m_depth_map = core::Grid<float>(m_p.nx, m_p.ny, 0.0f);
+    m_speed_map = core::Grid<float>(m_p.nx, m_p.ny, 0.0f);
+    m_maps_fresh = true;
     const std::size_t n = m_s.size();
-    if (n == 0) return out;
+    if (n == 0) return;
     sort_and_bin();  // the maps follow the particles as they are now
     refresh_surfaces();
     std::vector<float> norm(n, 0.0f);
@@ -623,7 +665,7 @@ private:
     }
     float h_top = m_splat_h;
     for (std::size_t i = 0; i < n; ++i) h_top = std::max(h_top, splat_h(static_cast<std::int64_t>(i)));
-    const auto cells = static_cast<std::int64_t>(out.size());
+    const auto cells = static_cast<std::int64_t>(m_depth_map.size());
 #pragma omp parallel for schedule(dynamic, 1024)
     for (std::int64_t c = 0; c < cells; ++c) {
       if (!m_valid.data[c]) continue;
@@ -643,9 +685,9 @@ private:
         vol += w;
         mom += w * std::sqrt(static_cast<double>(m_s.u[j]) * m_s.u[j] + static_cast<double>(m_s.v[j]) * m_s.v[j]);
       });
-      out.data[c] = speed ? (vol > 0 ? static_cast<float>(mom / vol) : 0.0f) : static_cast<float>(vol / m_cell_area);
+      m_speed_map.data[c] = vol > 0 ? static_cast<float>(mom / vol) : 0.0f;
+      m_depth_map.data[c] = static_cast<float>(vol / m_cell_area);
     }
-    return out;
   }
   /// The splat's smoothing length of particle i [m]: its own h, at least the DEM cell's reach.
   [[nodiscard]] float splat_h(std::int64_t i) const { return std::max(m_s.h[i], m_splat_h); }
@@ -677,9 +719,12 @@ private:
   std::vector<std::uint8_t> m_leaving, m_nb_active;
   std::vector<std::uint32_t> m_start, m_key, m_order;
   std::vector<unsigned char> m_tmp_bytes;
+  core::Grid<float> m_depth_map, m_speed_map;
+  bool m_maps_fresh = false;  ///< the maps belong to the particles as they are
   float m_separating_share = 0.3f;  ///< of alpha, for pairs moving apart
   float m_nb_size = 1;
   float m_h_top = 1;  ///< the largest h of the last depth pass [m]
+  std::vector<float> m_cell_h;  ///< the largest h per neighbour cell [m]
   float m_width = 1, m_height = 1;  ///< of the domain [m]
   float m_lattice_norm = 1;  ///< 1 / sum_j W on the square lattice at this smoothing ratio: a lattice has its depth exactly
   core::Grid<std::uint8_t> m_near_nodata_wall;  ///< cells within reach of a closed nodata cell
