@@ -303,18 +303,22 @@ private:
     const int cy = std::clamp(static_cast<int>(std::floor(y / m_nb_size)), 0, m_nby - 1);
     return static_cast<std::uint32_t>(cy * m_nbx + cx);
   }
-  /// Calls f(j) for every particle in the neighbour cells within `radius` of (x, y), in sorted order.
+  /// Calls f(c, cx, cy) for every neighbour cell within the box of half-width `radius` around (x, y), row by row.
   template <class F>
-  void for_near(float x, float y, float radius, const F& f) const {
+  void for_cells_within(float x, float y, float radius, const F& f) const {
     const int cx0 = std::max(0, static_cast<int>(std::floor((x - radius) / m_nb_size)));
     const int cx1 = std::min(m_nbx - 1, static_cast<int>(std::floor((x + radius) / m_nb_size)));
     const int cy0 = std::max(0, static_cast<int>(std::floor((y - radius) / m_nb_size)));
     const int cy1 = std::min(m_nby - 1, static_cast<int>(std::floor((y + radius) / m_nb_size)));
     for (int cy = cy0; cy <= cy1; ++cy)
-      for (int cx = cx0; cx <= cx1; ++cx) {
-        const std::size_t c = static_cast<std::size_t>(cy) * m_nbx + cx;
-        for (std::uint32_t j = m_start[c]; j < m_start[c + 1]; ++j) f(j);
-      }
+      for (int cx = cx0; cx <= cx1; ++cx) f(static_cast<std::size_t>(cy) * m_nbx + cx, cx, cy);
+  }
+  /// Calls f(j) for every particle in the neighbour cells within `radius` of (x, y), in sorted order.
+  template <class F>
+  void for_near(float x, float y, float radius, const F& f) const {
+    for_cells_within(x, y, radius, [&](std::size_t c, int, int) {
+      for (std::uint32_t j = m_start[c]; j < m_start[c + 1]; ++j) f(j);
+    });
   }
   /// Calls f(ix, iy, cx, cy) for every DEM cell (inside the grid or not) whose centre is within 2h.
   template <class F>
@@ -425,22 +429,15 @@ private:
   /// farther than 2 max(h_i, their own max h).
   template <class F>
   void for_pairs(float x, float y, float hi, const F& f) const {
-    const float radius = 2.0f * std::max(hi, m_h_top);
-    const int cx0 = std::max(0, static_cast<int>(std::floor((x - radius) / m_nb_size)));
-    const int cx1 = std::min(m_nbx - 1, static_cast<int>(std::floor((x + radius) / m_nb_size)));
-    const int cy0 = std::max(0, static_cast<int>(std::floor((y - radius) / m_nb_size)));
-    const int cy1 = std::min(m_nby - 1, static_cast<int>(std::floor((y + radius) / m_nb_size)));
-    for (int cy = cy0; cy <= cy1; ++cy)
-      for (int cx = cx0; cx <= cx1; ++cx) {
-        const std::size_t c = static_cast<std::size_t>(cy) * m_nbx + cx;
-        if (m_start[c] == m_start[c + 1]) continue;
-        // Distance from (x, y) to the cell's box.
-        const float bx = std::max({0.0f, static_cast<float>(cx) * m_nb_size - x, x - static_cast<float>(cx + 1) * m_nb_size});
-        const float by = std::max({0.0f, static_cast<float>(cy) * m_nb_size - y, y - static_cast<float>(cy + 1) * m_nb_size});
-        const float reach = 2.0f * std::max(hi, m_cell_h[c]);
-        if (bx * bx + by * by >= reach * reach) continue;
-        for (std::uint32_t j = m_start[c]; j < m_start[c + 1]; ++j) f(j);
-      }
+    for_cells_within(x, y, 2.0f * std::max(hi, m_h_top), [&](std::size_t c, int cx, int cy) {
+      if (m_start[c] == m_start[c + 1]) return;
+      // Distance from (x, y) to the cell's box.
+      const float bx = std::max({0.0f, static_cast<float>(cx) * m_nb_size - x, x - static_cast<float>(cx + 1) * m_nb_size});
+      const float by = std::max({0.0f, static_cast<float>(cy) * m_nb_size - y, y - static_cast<float>(cy + 1) * m_nb_size});
+      const float reach = 2.0f * std::max(hi, m_cell_h[c]);
+      if (bx * bx + by * by >= reach * reach) return;
+      for (std::uint32_t j = m_start[c]; j < m_start[c + 1]; ++j) f(j);
+    });
   }
 
   // --- 4. forces ----------------------------------------------------------------------------------
