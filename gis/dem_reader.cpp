@@ -1,4 +1,5 @@
 #include "dem_reader.hpp"
+#include "shallow/shallow_solver.hpp"
 
 #include <gdal_priv.h>
 
@@ -125,11 +126,14 @@ Dem read_dem(const std::filesystem::path& path, const DemReadOptions& options) {
 
   ground_cell_size(info.grid, info.geographic, info.linear_unit_m, info.cell_width_m, info.cell_height_m);
   info.memory = terrain::estimate_run_memory(info.grid.nx, info.grid.ny, info.cell_width_m, info.cell_height_m);
+  const double need = options.shallow_engine
+                          ? shallow::estimate_memory(info.grid.nx, info.grid.ny, info.cell_width_m, info.cell_height_m, 0.0).bytes
+                          : info.memory.bytes;
   const std::uint64_t limit = options.memory_limit_bytes.value_or(terrain::available_memory_bytes());
-  if (limit > 0 && info.memory.bytes > static_cast<double>(limit)) {
-    fail(path, std::to_string(info.grid.nx) + " x " + std::to_string(info.grid.ny) + " cells need about " +
-                   human_bytes(info.memory.bytes) + " for a run at the default particle spacing, but only " +
-                   human_bytes(static_cast<double>(limit)) + " of memory is available; crop or coarsen the DEM");
+  if (limit > 0 && need > static_cast<double>(limit)) {
+    fail(path, std::to_string(info.grid.nx) + " x " + std::to_string(info.grid.ny) + " cells need about " + human_bytes(need) +
+                   (options.shallow_engine ? " for a shallow-water run with every cell wet" : " for a run at the default particle spacing") +
+                   ", but only " + human_bytes(static_cast<double>(limit)) + " of memory is available; crop or coarsen the DEM");
   }
   if (options.metadata_only) return dem;
 

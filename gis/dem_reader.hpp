@@ -17,6 +17,7 @@ struct DemReadOptions {
   std::string crs_override;                        ///< `--crs`: used when the file has no CRS
   std::optional<std::uint64_t> memory_limit_bytes;  ///< default: MemAvailable of this machine
   bool metadata_only = false;                      ///< stop after the header checks (for `info` on huge files)
+  bool shallow_engine = false;  ///< check the size against the shallow-water engine's memory (every cell wet), not the 3D engine's
 };
 
 /// What the file says about itself.

@@ -13,6 +13,7 @@ struct DemArgs {
   std::string dem;
   std::string crs;                       ///< --crs for DEMs without one
   std::optional<double> memory_limit_gib;
+  std::string engine = "sph3d";          ///< whose memory model the DEM's size is checked against (run.engine)
 };
 
 int run_info(const DemArgs& dem, bool json);

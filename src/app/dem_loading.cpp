@@ -10,6 +10,7 @@ gis::Dem load_dem(const DemArgs& args, bool metadata_only) {
   gis::DemReadOptions options;
   options.crs_override = args.crs;
   options.metadata_only = metadata_only;
+  options.shallow_engine = args.engine == "shallow";
   if (args.memory_limit_gib) {
     if (!(*args.memory_limit_gib > 0))
       throw ConfigError(fmt::format("--memory-limit-gib = {}: expected > 0", *args.memory_limit_gib));

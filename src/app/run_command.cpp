@@ -237,7 +237,7 @@ RunSetup set_up_run(const RunArgs& args) {
   setup.scenario = build_scenario(args);
   const scenario::Scenario& sc = setup.scenario;
   const backends::Backend backend = backends::parse_backend(sc.backend, "run.backend");
-  DemArgs dem_args{sc.dem, sc.crs, sc.memory_limit_gib > 0 ? std::optional<double>(sc.memory_limit_gib) : std::nullopt};
+  DemArgs dem_args{sc.dem, sc.crs, sc.memory_limit_gib > 0 ? std::optional<double>(sc.memory_limit_gib) : std::nullopt, sc.engine};
   setup.dem = std::make_unique<gis::Dem>(load_dem(dem_args));
   if (!sc.manning_raster.empty())
     setup.dem->terrain.manning_n = gis::read_manning_raster(sc.manning_raster, setup.dem->terrain, sc.manning_n);

@@ -66,10 +66,9 @@ public:
 
   core::Grid<physics::VolumeCount> drain_volume(const core::Grid<std::uint8_t>& take, physics::VolumeCount min_volume) override {
     core::Grid<physics::VolumeCount> out(m_volume.nx, m_volume.ny, 0);
-    std::uint64_t drained = 0;
-    const auto cells = static_cast<std::int64_t>(m_volume.size());
-#pragma omp parallel for schedule(static) reduction(+ : drained)
-    for (std::int64_t c = 0; c < cells; ++c) {
+    // A 128-bit sum, serial: a whole domain's water can pass 2^64 counts (1.8e7 m3) in one call.
+    physics::VolumeTotal drained = 0;
+    for (std::size_t c = 0; c < m_volume.size(); ++c) {
       const physics::VolumeCount v = m_volume.data[c];
       if (v == 0 || (!take.data[c] && v < min_volume)) continue;
       out.data[c] = v;

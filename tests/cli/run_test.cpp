@@ -5,6 +5,9 @@
 // every bad scenario value, unknown key and missing file gets its one-line error.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+
 #include <nlohmann/json.hpp>
 
 #include <fstream>
@@ -242,6 +245,35 @@ TEST(Run, TheShallowEngineTakesASmallStormAsMass) {
   EXPECT_GT(v["water_held"].get<double>() + v["outflow"].get<double>(), 0.9 * v["rain_in"].get<double>());
   EXPECT_EQ(v["error"].get<double>(), 0.0);
   EXPECT_NEAR(summary["depth_to_sph_volume_ratio"].get<double>(), 1.0, 0.02);
+}
+
+TEST(Run, ARegionalDemOf1KmCellsRunsOnTheShallowEngine) {
+  // 100 x 100 cells of 1 km (a regional DEM the 3D engine refuses: it would need about 97 GiB at its
+  // default spacing): the shallow-water engine runs the peers' storm for 3 h.
+  TempDir dir("run_1km");
+  {
+    std::ofstream asc(dir / "regional.asc");
+    asc << "ncols 100\nnrows 100\nxllcorner 400000\nyllcorner 4900000\ncellsize 1000\nNODATA_value -9999\n";
+    for (int iy = 0; iy < 100; ++iy) {
+      for (int ix = 0; ix < 100; ++ix)
+        asc << 300 + 2.0 * ix - 1.0 * iy + 40 * std::sin(ix / 9.0) * std::cos(iy / 7.0) - 60 * std::exp(-(iy - 50) * (iy - 50) / 128.0)
+            << (ix + 1 < 100 ? " " : "\n");
+    }
+  }
+  const std::string dem = quoted(dir / "regional.asc") + " --crs EPSG:32633";
+  const auto refused = run_command(k_exe + " run --dem " + dem + " --set run.engine=sph3d --out " + quoted(dir / "sph3d"));
+  EXPECT_EQ(refused.exit_code, 2) << refused.output;
+  EXPECT_NE(refused.output.find("for a run at the default particle spacing"), std::string::npos) << refused.output;
+  const auto r = run_command(k_exe + " run --dem " + dem + " --rain-mm-h 50 --rain-hours 1 --end-hours 3 --set sph.edges=closed"
+                             " --set sph.nodata=closed --set sph.manning_n=0.035 --set run.rain_dt_s=5 --out " + quoted(dir / "out"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto summary = nlohmann::json::parse(read_text(dir / "out" / "summary.json"));
+  const auto& v = summary["volume_m3"];
+  EXPECT_NEAR(v["rain_in"].get<double>(), 0.05 * 1e4 * 1e6, 0.001 * 0.05 * 1e10) << "50 mm over 1e4 cells of 1 km2";
+  EXPECT_EQ(v["error"].get<double>(), 0.0);
+  EXPECT_EQ(v["outflow"].get<double>(), 0.0) << "closed";
+  std::printf("1 km DEM: %.0f s simulated in %.1f s wall, %lld particles at the end\n", summary["simulated_time_s"].get<double>(),
+              summary["wall_time_s"].get<double>(), summary["particles"]["now"].get<long long>());
 }
 
 TEST(Run, WithNoArgumentsPrintsAShortUsage) {

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Scores a rainflood run on a shared DEM against the peers' maps (../shared/peers/<dem>/):
 CSI of depth > 0.05 m against FSM (closed) and LISFLOOD-FP's final depth, the water-level error where
 both are wet, RMSE and the largest difference against LISFLOOD-FP, and the volume. Reads the GeoTIFFs
