@@ -83,4 +83,4 @@ if(RAINFLOOD_HAS_VIEWER)
 endif()
 
 # The shallow-water engine (src/shallow/): analytic cases, conservation, checkpoints.
-rainflood_test(shallow_tests SOURCES shallow/shallow_physics_test.cpp shallow/shallow_scenes.cpp LIBS rainflood_core)
+rainflood_test(shallow_tests SOURCES shallow/shallow_physics_test.cpp shallow/shallow_scenes.cpp sph/sph_scenes.cpp LIBS rainflood_core)

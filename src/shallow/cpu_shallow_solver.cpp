@@ -4,13 +4,11 @@
 // One step (symplectic Euler):
 //   1. sort the particles by neighbour cell (a stable counting sort);
 //   2. depth by summation with a variable h, per particle by fixed-point iteration;
-//   3. on the DEM cell centres near water: the kernel's partition of unity phi and depth sum D,
-//      which make the dry points (cells the water has not covered) of step 4;
-//   4. the surface gradient by a corrected SPH gradient over the particles and the dry points (well
-//      balanced: a flat surface gives exactly zero), plus Monaghan's artificial viscosity;
-//   5. kick, point-implicit Manning friction, drift; walls reflect, open edges and nodata take the
+//   3. forces: the variational pressure pairs, the raster's bed slope and Monaghan's artificial
+//      viscosity, with mirror images across closed domain edges;
+//   4. kick, point-implicit Manning friction, drift; walls reflect, open edges and nodata take the
 //      particles that cross them as outflow;
-//   6. split particles that spread too thin, merge those that crowd (volume exact, momentum kept).
+//   5. split particles that spread too thin, merge those that crowd (volume exact, momentum kept).
 #include <omp.h>
 
 #include <algorithm>
@@ -27,6 +25,9 @@ namespace rainflood::shallow {
 namespace {
 
 using physics::VolumeCount;
+using physics::VolumeTotal;
+
+constexpr float k_unit = static_cast<float>(physics::k_volume_unit_m3);
 
 /// sum over a square lattice of spacing 1 of W(r, h = eta): 1.010 at eta = 1.3 (Wendland C2).
 double square_lattice_sum(double eta) {
@@ -37,10 +38,6 @@ double square_lattice_sum(double eta) {
       sum += physics::wendland2d(static_cast<float>(m * m + k * k), static_cast<float>(eta));
   return sum;
 }
-using physics::VolumeTotal;
-
-constexpr float k_unit = static_cast<float>(physics::k_volume_unit_m3);
-
 
 class CpuSolver final : public Solver {
 public:
@@ -240,10 +237,6 @@ private:
     if (!inside(ix, iy)) return m_p.edges_open;
     return !m_valid.data[static_cast<std::size_t>(iy) * m_p.nx + ix] && m_p.nodata_open;
   }
-  /// The bed [m] at a cell, clamped into the grid (outside: the nearest edge cell).
-  [[nodiscard]] float cell_bed(int ix, int iy) const {
-    return m_bed.at(std::clamp(ix, 0, m_p.nx - 1), std::clamp(iy, 0, m_p.ny - 1));
-  }
   [[nodiscard]] float bed_at(float x, float y) const {
     physics::BedView b{m_bed.data.data(), m_valid.data.data(), nullptr, m_p.nx, m_p.ny, m_p.cell_dx, m_p.cell_dy};
     float gx = 0, gy = 0;
@@ -260,9 +253,8 @@ private:
     // Cells at least the largest h (so 2h fits two cells) and the splat's h, with room for h to grow.
     m_nb_size = std::max({1.25f * h_top, m_splat_h, m_p.h_min});
     m_nb_size = std::min(std::max(m_nb_size, m_splat_h), std::max(m_h_max, m_splat_h));
-    const double width = static_cast<double>(m_p.cell_dx) * m_p.nx, height = static_cast<double>(m_p.cell_dy) * m_p.ny;
-    m_nbx = std::max(1, static_cast<int>(std::ceil(width / m_nb_size)));
-    m_nby = std::max(1, static_cast<int>(std::ceil(height / m_nb_size)));
+    m_nbx = std::max(1, static_cast<int>(std::ceil(m_width / m_nb_size)));
+    m_nby = std::max(1, static_cast<int>(std::ceil(m_height / m_nb_size)));
     const std::size_t n = m_s.size();
     const std::size_t cells = static_cast<std::size_t>(m_nbx) * static_cast<std::size_t>(m_nby);
     m_start.assign(cells + 1, 0);
@@ -287,7 +279,6 @@ private:
     permute(m_ax);
     permute(m_ay);
     m_area.resize(n);
-    m_eta.resize(n);
   }
   template <class T>
   void permute(std::vector<T>& a) {
@@ -412,7 +403,6 @@ private:
       m_s.d[i] = d;
       m_s.h[i] = h;
       m_area[i] = vi / d;
-      m_eta[i] = d + bed_at(xi, yi);
     }
     float h_top = 0;
     for (float hh : m_s.h) h_top = std::max(h_top, hh);
@@ -713,7 +703,7 @@ private:
 
   Particles m_s;
   std::vector<float> m_area, m_eta, m_ax, m_ay;
-  std::vector<std::uint8_t> m_leaving, m_nb_active;
+  std::vector<std::uint8_t> m_leaving;
   std::vector<std::uint32_t> m_start, m_key, m_order;
   std::vector<unsigned char> m_tmp_bytes;
   core::Grid<float> m_depth_map, m_speed_map;

@@ -14,6 +14,6 @@ if(RAINFLOOD_HAS_VIEWER)
   target_link_libraries(render_bench PRIVATE rainflood_gl rainflood_backends rainflood_warnings)
 endif()
 
-add_executable(shallow_bench shallow_bench.cpp ${PROJECT_SOURCE_DIR}/tests/shallow/shallow_scenes.cpp)
+add_executable(shallow_bench shallow_bench.cpp ${PROJECT_SOURCE_DIR}/tests/shallow/shallow_scenes.cpp ${PROJECT_SOURCE_DIR}/tests/sph/sph_scenes.cpp)
 target_include_directories(shallow_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(shallow_bench PRIVATE rainflood_core rainflood_warnings)

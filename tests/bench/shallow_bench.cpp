@@ -25,7 +25,7 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 /// A flat closed basin of side x side cells of 1 m.
-terrain::Terrain basin(int side) { return test_support::flat_bottom_terrain(side, side, 1.0, [](double, double) { return 0.0; }); }
+terrain::Terrain basin(int side) { return test_support::shaped_terrain(side, side, 1.0, [](double, double) { return 0.0; }); }
 
 struct Timing {
   long long particles = 0;

@@ -13,7 +13,7 @@ using namespace rainflood;
 using test_support::bed_at;
 using test_support::closed_config;
 using test_support::fill_to_surface;
-using test_support::flat_bottom_terrain;
+using test_support::shaped_terrain;
 using test_support::run_until;
 
 namespace {
@@ -47,7 +47,7 @@ TEST(ShallowLake, AtRestOverABumpyBedWithAnIslandStaysNearRest) {
   auto bed = [](double x, double y) {
     return 0.2 * std::sin(x / 6.0) * std::cos(y / 8.0) + 1.5 * std::exp(-((x - 30) * (x - 30) + (y - 30) * (y - 30)) / 80.0);
   };
-  const auto t = flat_bottom_terrain(30, 30, 2.0, bed);
+  const auto t = shaped_terrain(30, 30, 2.0, bed);
   auto cfg = closed_config();
   cfg.manning_n = 0.03;
   auto s = shallow::make_cpu_solver(t, cfg);
@@ -79,7 +79,7 @@ TEST(ShallowLake, AtRestOverABumpyBedWithAnIslandStaysNearRest) {
 TEST(ShallowDamBreak, RitterOnADryBed) {
   // A channel 200 m x 4 m of 0.5 m cells, the dam at x = 100 m, h0 = 1 m upstream, dry downstream.
   const double h0 = 1.0, dam = 100.0, t_end = 8.0;
-  const auto t = flat_bottom_terrain(400, 8, 0.5, [](double, double) { return 0.0; });
+  const auto t = shaped_terrain(400, 8, 0.5, [](double, double) { return 0.0; });
   auto s = shallow::make_cpu_solver(t, closed_config());
   s->add_particles(fill_to_surface(t, 0.5, [&](double x, double) { return x < dam ? h0 : 0.0; }));
   const physics::VolumeTotal start = s->held();
@@ -118,7 +118,7 @@ TEST(ShallowDamBreak, RitterOnADryBed) {
 TEST(ShallowDamBreak, CylindricalSpreadsEvenlyInEveryDirection) {
   // A column 10 m across and 1 m deep on a dry flat bed, 0.5 m cells: after 2 s the front has run
   // (2 sqrt(g h0) t at most) the same distance every way. Symmetry and the volume are checked.
-  const auto t = flat_bottom_terrain(100, 100, 0.5, [](double, double) { return 0.0; });
+  const auto t = shaped_terrain(100, 100, 0.5, [](double, double) { return 0.0; });
   auto s = shallow::make_cpu_solver(t, closed_config());
   s->add_particles(fill_to_surface(t, 0.5, [](double, double) { return 1.0; },
                                    [](double x, double y) { return std::hypot(x - 25, y - 25) < 5.0; }));
@@ -152,7 +152,7 @@ TEST(ShallowThacker, PlanarSurfaceInAParaboloidAfterOnePeriod) {
   // zeta omega = 7.004 m/s). Cells of 100 m, frictionless, 12 km x 12 km.
   const double a = 3000, h0 = 10, zeta = 1500, c = 6000;
   const double omega = std::sqrt(2 * g * h0) / a, period = 2 * 3.14159265358979 / omega;
-  const auto t = flat_bottom_terrain(120, 120, 100.0, [&](double x, double y) {
+  const auto t = shaped_terrain(120, 120, 100.0, [&](double x, double y) {
     const double r2 = (x - c) * (x - c) + (y - c) * (y - c);
     return -h0 * (1 - r2 / (a * a));
   });
@@ -197,7 +197,7 @@ TEST(ShallowRain, KinematicWaveOnASlopingPlane) {
   // before it the outlet's q = (sqrt S / n) (R t)^(5/3), so q reaches 95 % at 0.970 t_c.
   const double L = 100, S = 0.01, n = 0.03, R = 0.05 / 3600, W = 10;
   // The plane's 100 cells, then a column of nodata cells at its foot: the outlet (open nodata, closed edges).
-  auto t = flat_bottom_terrain(101, 10, 1.0, [&](double x, double) { return S * (L - x); });
+  auto t = shaped_terrain(101, 10, 1.0, [&](double x, double) { return S * (L - x); });
   for (int iy = 0; iy < t.ny(); ++iy) t.valid.at(100, iy) = 0;
   auto cfg = closed_config();
   cfg.manning_n = n;
@@ -239,7 +239,7 @@ TEST(ShallowRain, KinematicWaveOnASlopingPlane) {
 TEST(ShallowResolution, SplittingAndMergingKeepVolumeAndMomentum) {
   // A sheet 2 cm deep of few, large particles (they split as it spreads) beside a crowd of small ones
   // moving together (they merge): volume exact, momentum to rounding.
-  const auto t = flat_bottom_terrain(60, 60, 1.0, [](double, double) { return 0.0; });
+  const auto t = shaped_terrain(60, 60, 1.0, [](double, double) { return 0.0; });
   auto s = shallow::make_cpu_solver(t, closed_config());
   shallow::Particles p = fill_to_surface(t, 3.0, [](double, double) { return 0.02; },
                                          [](double x, double y) { return x < 30 && y > 10 && y < 50; });
@@ -273,7 +273,7 @@ TEST(ShallowResolution, SplittingAndMergingKeepVolumeAndMomentum) {
 }
 
 TEST(ShallowState, SavedAndRestoredContinuesBitForBit) {
-  const auto t = flat_bottom_terrain(200, 8, 0.5, [](double x, double) { return 0.01 * (100 - x); });
+  const auto t = shaped_terrain(200, 8, 0.5, [](double x, double) { return 0.01 * (100 - x); });
   auto cfg = closed_config();
   cfg.manning_n = 0.03;
   auto whole = shallow::make_cpu_solver(t, cfg);
@@ -299,7 +299,7 @@ TEST(ShallowState, SavedAndRestoredContinuesBitForBit) {
 }
 
 TEST(ShallowState, ResultsDoNotDependOnTheThreadCount) {
-  const auto t = flat_bottom_terrain(200, 8, 0.5, [](double x, double) { return 0.01 * (100 - x); });
+  const auto t = shaped_terrain(200, 8, 0.5, [](double x, double) { return 0.01 * (100 - x); });
   auto run = [&](int threads) {
     omp_set_num_threads(threads);
     auto s = shallow::make_cpu_solver(t, closed_config());
@@ -316,7 +316,7 @@ TEST(ShallowState, ResultsDoNotDependOnTheThreadCount) {
 }
 
 TEST(ShallowConfig, BadValuesNameTheKey) {
-  const auto t = flat_bottom_terrain(4, 4, 1.0, [](double, double) { return 0.0; });
+  const auto t = shaped_terrain(4, 4, 1.0, [](double, double) { return 0.0; });
   auto cfg = closed_config();
   cfg.manning_n = -0.01;
   try {

@@ -7,19 +7,6 @@
 
 namespace rainflood::test_support {
 
-terrain::Terrain flat_bottom_terrain(int nx, int ny, double cell, const std::function<double(double, double)>& z) {
-  terrain::Terrain t;
-  t.elevation = core::Grid<float>(nx, ny, 0.0f);
-  t.valid = core::Grid<std::uint8_t>(nx, ny, 1);
-  t.dx = t.dy = cell;
-  t.grid.nx = nx;
-  t.grid.ny = ny;
-  t.grid.gt = {0.0, cell, 0.0, 0.0, 0.0, -cell};
-  for (int iy = 0; iy < ny; ++iy)
-    for (int ix = 0; ix < nx; ++ix) t.elevation.at(ix, iy) = static_cast<float>(z((ix + 0.5) * cell, (iy + 0.5) * cell));
-  return t;
-}
-
 shallow::ShallowConfig closed_config() {
   shallow::ShallowConfig c;
   c.manning_n = 0.0;

@@ -1,15 +1,14 @@
 #pragma once
-// Analytic scenes for the shallow-water engine's tests and benchmark: terrains, water placed as
-// particles one per `spacing`, and a stepping loop at the solver's stable step.
+// Analytic scenes for the shallow-water engine's tests and benchmark: water placed as particles one
+// per `spacing`, and a stepping loop at the solver's stable step. Terrains: test_support::shaped_terrain
+// (sph/sph_scenes.hpp), shared with the 3D engine's tests.
 #include <functional>
 
 #include "shallow/shallow_solver.hpp"
+#include "sph/sph_scenes.hpp"
 #include "terrain/terrain.hpp"
 
 namespace rainflood::test_support {
-
-/// nx x ny cells of `cell` m with elevation z(x, y) at the cell centres (local metres), all valid.
-terrain::Terrain flat_bottom_terrain(int nx, int ny, double cell, const std::function<double(double, double)>& z);
 
 /// Closed walls, frictionless, the DEM cell as resolution: the analytic cases' settings.
 shallow::ShallowConfig closed_config();
