@@ -18,6 +18,7 @@ struct DemReadOptions {
   std::optional<std::uint64_t> memory_limit_bytes;  ///< default: MemAvailable of this machine
   bool metadata_only = false;                      ///< stop after the header checks (for `info` on huge files)
   bool shallow_engine = false;  ///< check the size against the shallow-water engine's memory (every cell wet), not the 3D engine's
+  double shallow_resolution_m = 0.0;  ///< the shallow-water particles' resolution for that check [m]; 0 = the DEM cell
 };
 
 /// What the file says about itself.

@@ -29,7 +29,10 @@ function(rainflood_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main rainflood_warnings)
   # GTEST_SKIP (a test that needs ../shared in a clone without it) shows as skipped in ctest, not passed.
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT} SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+  # OpenMP threads sleep at barriers instead of spinning: under ctest -j2 on 2 cores two runs of 2
+  # threads each otherwise spin against each other (two 9 s runs took over 120 s together; passive: 15 s).
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${T_TIMEOUT} SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
+                       ENVIRONMENT "OMP_WAIT_POLICY=passive")
 endfunction()
 
 # Core and rain: no GDAL, so they build on the GPU machine too.
@@ -50,6 +53,17 @@ if(RAINFLOOD_WITH_GIS)
     ${PROJECT_SOURCE_DIR}/src/app/progress.cpp
     validation/rain_on_dem_test.cpp validation/fill_spill.cpp $<$<BOOL:${RAINFLOOD_HAS_VIEWER}>:cli/render_cli_test.cpp>
     LIBS rainflood_gis GDAL::GDAL nlohmann_json::nlohmann_json fmt::fmt TIMEOUT 1500)
+  # The run report's parts (src/report), read back through GDAL.
+  rainflood_test(report_tests SOURCES report/report_test.cpp LIBS rainflood_report GDAL::GDAL)
+  # The demo (README command 1's scenario) once; then its report in headless Chromium and its QGIS styles.
+  add_test(NAME Demo.run COMMAND ${CMAKE_COMMAND} -E env OMP_NUM_THREADS=2 OMP_WAIT_POLICY=passive $<TARGET_FILE:rainflood> run
+           ${PROJECT_SOURCE_DIR}/sample_dems/demo.toml --out ${CMAKE_CURRENT_BINARY_DIR}/demo_run)
+  set_tests_properties(Demo.run PROPERTIES FIXTURES_SETUP demo_run TIMEOUT 900)
+  add_test(NAME Demo.report_in_browser COMMAND ${RAINFLOOD_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/report/check_report_in_browser.py
+           ${CMAKE_CURRENT_BINARY_DIR}/demo_run ${CMAKE_CURRENT_BINARY_DIR}/demo_browser)
+  add_test(NAME Demo.qgis_styles COMMAND ${RAINFLOOD_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/report/check_styles.py
+           ${CMAKE_CURRENT_BINARY_DIR}/demo_run)
+  set_tests_properties(Demo.report_in_browser Demo.qgis_styles PROPERTIES FIXTURES_REQUIRED demo_run TIMEOUT 300)
   foreach(t cli_tests gis_tests)
     add_dependencies(${t} rainflood)
     target_compile_definitions(${t} PRIVATE RAINFLOOD_EXE="$<TARGET_FILE:rainflood>")

@@ -10,9 +10,10 @@ add_executable(rainflood
   checkpoint.cpp
   signals.cpp
   progress.cpp
+  run_report.cpp
 )
 target_include_directories(rainflood PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
-target_link_libraries(rainflood PRIVATE rainflood_gis rainflood_backends CLI11::CLI11 fmt::fmt
+target_link_libraries(rainflood PRIVATE rainflood_gis rainflood_report rainflood_backends CLI11::CLI11 fmt::fmt
                       nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus rainflood_warnings)
 set_target_properties(rainflood PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 # The preview's subcommands (viewer/app) when the viewer is built; else they say it was not.

@@ -14,6 +14,7 @@ struct DemArgs {
   std::string crs;                       ///< --crs for DEMs without one
   std::optional<double> memory_limit_gib;
   std::string engine = "sph3d";          ///< whose memory model the DEM's size is checked against (run.engine)
+  double shallow_resolution_m = 0.0;     ///< shallow.resolution_m for that check (0 = the DEM cell)
 };
 
 int run_info(const DemArgs& dem, bool json);

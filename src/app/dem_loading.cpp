@@ -11,6 +11,7 @@ gis::Dem load_dem(const DemArgs& args, bool metadata_only) {
   options.crs_override = args.crs;
   options.metadata_only = metadata_only;
   options.shallow_engine = args.engine == "shallow";
+  options.shallow_resolution_m = args.shallow_resolution_m;
   if (args.memory_limit_gib) {
     if (!(*args.memory_limit_gib > 0))
       throw ConfigError(fmt::format("--memory-limit-gib = {}: expected > 0", *args.memory_limit_gib));

@@ -14,6 +14,7 @@
 #include "app/commands.hpp"
 #include "app/dem_loading.hpp"
 #include "app/progress.hpp"
+#include "app/run_report.hpp"
 #include "app/run_setup.hpp"
 #include "app/scenario_file.hpp"
 #include "app/signals.hpp"
@@ -47,7 +48,7 @@ constexpr const char* k_scenario_as_run = "scenario_as_run.toml";
 constexpr const char* k_checkpoint = "checkpoint.bin";
 constexpr const char* k_balance_header =
     "time_s,rain_in_m3,inflow_in_m3,water_held_m3,outflow_m3,counter_remainder_m3,error_m3,rain_in_flight_m3,"
-    "rain_outside_m3,depth_volume_m3,depth_to_sph_volume_ratio";
+    "rain_outside_m3,depth_volume_m3,depth_to_sph_volume_ratio,wet_area_m2,max_depth_m";
 
 scenario::Scenario build_scenario(const RunArgs& a) {
   scenario::Scenario s;
@@ -135,11 +136,14 @@ std::vector<sph::InflowSource> inflows_of(const scenario::Scenario& s, const ter
   return out;
 }
 
-std::string balance_row(double t, const pipeline::WaterBalance& b, double depth_volume, double ratio) {
-  return fmt::format("{:.3f},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.3g},{:.9g},{:.9g},{:.9g},{:.6g}", t, physics::to_m3(b.rain_delivered),
+/// One mass_balance.csv row; wet_area [m2] and max_depth [m] are those of the depth map at time t.
+std::string balance_row(double t, const pipeline::WaterBalance& b, double depth_volume, double ratio, double wet_area,
+                        double max_depth) {
+  return fmt::format("{:.3f},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.3g},{:.9g},{:.9g},{:.9g},{:.6g},{:.9g},{:.6g}", t,
+                     physics::to_m3(b.rain_delivered),
                      physics::to_m3(b.inflow_delivered), physics::to_m3(b.held), physics::to_m3(b.outflow),
                      physics::to_m3(b.matrix_remainder + b.inflow_remainder), b.error_m3(), physics::to_m3(b.rain_in_flight),
-                     physics::to_m3(b.rain_outside), depth_volume, ratio);
+                     physics::to_m3(b.rain_outside), depth_volume, ratio, wet_area, max_depth);
 }
 
 void write_text(const fs::path& path, const std::string& text) {
@@ -237,7 +241,8 @@ RunSetup set_up_run(const RunArgs& args) {
   setup.scenario = build_scenario(args);
   const scenario::Scenario& sc = setup.scenario;
   const backends::Backend backend = backends::parse_backend(sc.backend, "run.backend");
-  DemArgs dem_args{sc.dem, sc.crs, sc.memory_limit_gib > 0 ? std::optional<double>(sc.memory_limit_gib) : std::nullopt, sc.engine};
+  DemArgs dem_args{sc.dem, sc.crs, sc.memory_limit_gib > 0 ? std::optional<double>(sc.memory_limit_gib) : std::nullopt, sc.engine,
+                    sc.sw_resolution_m};
   setup.dem = std::make_unique<gis::Dem>(load_dem(dem_args));
   if (!sc.manning_raster.empty())
     setup.dem->terrain.manning_n = gis::read_manning_raster(sc.manning_raster, setup.dem->terrain, sc.manning_n);
@@ -351,7 +356,13 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
       std::cerr << fmt::format("\nrainflood: warning: at t = {:.0f} s the volume under the depth map ({:.4g} m3) is {:.3f} x the "
                                "particles' water ({:.4g} m3); expected {:.2f}..{:.2f} (the depth resolution is about {:.2f} m)\n",
                                t, depth_volume, ratio, held, 1 - allowed, 1 + allowed, run.resolution_m());
-    rows.push_back(balance_row(t, b, depth_volume, ratio));
+    double wet_area = 0, max_depth = 0;
+    for (std::size_t c = 0; c < st.depth.size(); ++c) {
+      if (!terrain.valid.data[c]) continue;
+      if (st.depth.data[c] > sc.arrival_threshold_m) wet_area += terrain.dx * terrain.dy;
+      max_depth = std::max(max_depth, static_cast<double>(st.depth.data[c]));
+    }
+    rows.push_back(balance_row(t, b, depth_volume, ratio, wet_area, max_depth));
     std::string csv = std::string(k_balance_header) + "\n";
     for (const auto& r : rows) csv += r + "\n";
     write_text(out / "mass_balance.csv", csv);
@@ -401,17 +412,27 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   if (interrupted) checkpoint(wall_before + progress.wall_seconds());
   else if (nc->slice_count() == 0 || run.time() > last_slice + 1e-9) write_output(run.time(), current_state());
 
-  // The maps, as COGs on the input's own grid.
-  const std::vector<std::tuple<const char*, const core::Grid<float>*, const char*, const char*>> cogs = {
-      {"max_depth.tif", &maps.max_depth, "maximum water depth", "m"},
-      {"max_speed.tif", &maps.max_speed, "maximum flow speed", "m s-1"},
-      {"time_of_max_depth.tif", &maps.time_of_max_depth, "time of maximum depth since the run start", "s"},
-      {"arrival_time.tif", &maps.arrival_time, "first time depth exceeded the arrival threshold", "s"},
-      {"duration.tif", &maps.duration, "time with depth above the arrival threshold", "s"},
-      {"hazard.tif", &maps.hazard, "maximum hazard rating d (v + 0.5)", "m2 s-1"},
-      {"final_depth.tif", &maps.final_depth, "water depth at the end of the run", "m"}};
-  for (const auto& [name, grid, what, unit] : cogs)
-    gis::write_geotiff(out / name, to_input(*grid), dem.info.grid, {-9999.0, what, unit, history});
+  // The maps, as COGs on the input's own grid, each with a QGIS style beside it (QGIS loads "<name>.qml" with "<name>.tif").
+  struct Cog {
+    const char* file;
+    const core::Grid<float>* grid;
+    const char* what;
+    const char* unit;
+    ProductStyle style;
+  };
+  const std::vector<Cog> cogs = {
+      {"max_depth.tif", &maps.max_depth, "maximum water depth", "m", ProductStyle::Depth},
+      {"max_speed.tif", &maps.max_speed, "maximum flow speed", "m s-1", ProductStyle::Speed},
+      {"time_of_max_depth.tif", &maps.time_of_max_depth, "time of maximum depth since the run start", "s", ProductStyle::Time},
+      {"arrival_time.tif", &maps.arrival_time, "first time depth exceeded the arrival threshold", "s", ProductStyle::Time},
+      {"duration.tif", &maps.duration, "time with depth above the arrival threshold", "s", ProductStyle::Time},
+      {"hazard.tif", &maps.hazard, "maximum hazard rating d (v + 0.5)", "m2 s-1", ProductStyle::Hazard},
+      {"final_depth.tif", &maps.final_depth, "water depth at the end of the run", "m", ProductStyle::Depth}};
+  for (const auto& c : cogs) {
+    const core::Grid<float> on_input = to_input(*c.grid);
+    gis::write_geotiff(out / c.file, on_input, dem.info.grid, {-9999.0, c.what, c.unit, history});
+    write_product_style(out / c.file, on_input, c.style, c.unit);
+  }
 
   const pipeline::WaterBalance b = run.balance();
   double wet_area = 0, max_depth = 0;
@@ -438,6 +459,20 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   j["wet_area_m2"] = wet_area;
   j["max_depth_m"] = max_depth;
   write_text(out / "summary.json", j.dump(2) + "\n");
+  RunReportInput report_in;
+  report_in.dem = &dem;
+  report_in.maps = &maps;
+  report_in.scenario = &sc;
+  report_in.scenario_toml = scenario::to_toml(sc);
+  report_in.balance_rows = rows;
+  report_in.balance_header = k_balance_header;
+  report_in.summary = j;
+  for (const auto& c : cogs) report_in.products.emplace_back(c.file, std::string(c.what) + " [" + c.unit + "], GeoTIFF (COG) with a QGIS style");
+  report_in.products.emplace_back("flood.nc", "depth, water surface and speed over time, CF-NetCDF");
+  report_in.products.emplace_back("mass_balance.csv", "the water balance at every output time");
+  report_in.products.emplace_back("summary.json", "the run's totals");
+  report_in.products.emplace_back(k_scenario_as_run, "the scenario as run (rainflood run this file to repeat it)");
+  const fs::path report = write_run_report(out, report_in);
   if (!interrupted) {
     std::error_code ignored;
     fs::remove(out / k_checkpoint, ignored);
@@ -450,8 +485,10 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
                            physics::to_m3(b.matrix_remainder + b.inflow_remainder), b.error_m3(),
                            b.closes() ? "closes exactly" : "DOES NOT CLOSE");
   std::cout << fmt::format("run: maps in {}: max_depth.tif, max_speed.tif, time_of_max_depth.tif, arrival_time.tif, duration.tif, "
-                           "hazard.tif, final_depth.tif; flood.nc ({} slices), mass_balance.csv, summary.json, {}\n",
+                           "hazard.tif, final_depth.tif (each with a QGIS .qml style); flood.nc ({} slices), mass_balance.csv, summary.json, {}\n",
                            out.string(), nc->slice_count(), k_scenario_as_run);
+  std::cout << fmt::format("run: report {} (open it in a browser), with max_depth.png, hazard.png and arrival_time.png\n",
+                           report.string());
   if (interrupted) {
     std::cerr << fmt::format("rainflood: interrupted by signal {} at t = {:.1f} s; products so far are written and "
                              "`rainflood run --resume {}` continues\n",

@@ -28,6 +28,10 @@ using physics::VolumeCount;
 using physics::VolumeTotal;
 
 constexpr float k_unit = static_cast<float>(physics::k_volume_unit_m3);
+/// The most one particle may hold: half the 64-bit count (9.2e6 m3), so that a merge or a rain
+/// share can never wrap around.
+constexpr VolumeCount k_particle_volume_cap = VolumeCount{1} << 63;
+constexpr std::uint32_t k_no_particle = std::numeric_limits<std::uint32_t>::max();
 
 /// sum over a square lattice of spacing 1 of W(r, h = eta): 1.010 at eta = 1.3 (Wendland C2).
 double square_lattice_sum(double eta) {
@@ -73,7 +77,7 @@ public:
   }
 
   void add_particles(const Particles& b) override {
-    m_maps_fresh = false;
+    invalidate();
     const float h0 = m_p.smoothing_ratio * std::sqrt(m_cell_area);
     for (std::size_t k = 0; k < b.size(); ++k) {
       m_s.push(b.x[k], b.y[k], b.volume[k], b.u[k], b.v[k]);
@@ -98,7 +102,7 @@ public:
   }
 
   StepReport step(double dt_d) override {
-    m_maps_fresh = false;
+    invalidate();
     StepReport r;
     r.dt = dt_d;
     const auto dt = static_cast<float>(dt_d);
@@ -115,13 +119,40 @@ public:
   }
 
   [[nodiscard]] core::Grid<std::uint8_t> wet_cells() override {
+    refresh_cover();
     core::Grid<std::uint8_t> wet(m_p.nx, m_p.ny, 0);
     for (std::size_t i = 0; i < m_s.size(); ++i) wet.data[dem_cell(m_s.x[i], m_s.y[i])] = 1;
+    for (std::size_t c = 0; c < wet.size(); ++c)
+      if (m_cover_owner[c] != k_no_particle) wet.data[c] = 1;
     return wet;
   }
 
+  /// Adds `add` counts of rain to particle i, or returns false (and adds nothing) if that would pass
+  /// the particle cap. Rain brings no horizontal momentum: the column slows as it gains mass.
+  bool take_rain(std::size_t i, VolumeCount add) {
+    if (m_s.volume[i] > k_particle_volume_cap - add) return false;
+    const double keep = static_cast<double>(m_s.volume[i]) / static_cast<double>(m_s.volume[i] + add);
+    m_s.u[i] = static_cast<float>(m_s.u[i] * keep);
+    m_s.v[i] = static_cast<float>(m_s.v[i] * keep);
+    m_s.d[i] = static_cast<float>(m_s.d[i] / keep);
+    m_s.volume[i] += add;
+    return true;
+  }
+
+  [[nodiscard]] std::string fmt_particle_cap_message() const {
+    std::ostringstream msg;
+    msg << "shallow-water SPH: at t = " << m_time << " s a particle would hold more than "
+        << static_cast<double>(k_particle_volume_cap) * physics::k_volume_unit_m3
+        << " m3, the most its 64-bit volume count keeps; expected a finer shallow.resolution_m (now " << m_resolution << " m)";
+    return msg.str();
+  }
+
   void add_cell_volume(const core::Grid<VolumeCount>& volume) override {
-    m_maps_fresh = false;
+    refresh_cover();  // the footprints of the particles as wet_cells() saw them
+    const std::vector<std::uint32_t> owner = m_cover_owner;
+    invalidate();
+    m_cover_owner = owner;
+    m_cover_fresh = true;
     // Particles per cell, in their present order (deterministic).
     const std::size_t cells = volume.size();
     std::vector<std::uint32_t> count(cells, 0);
@@ -132,25 +163,31 @@ public:
       if (count[c]++ == 0) first[c] = static_cast<std::uint32_t>(i);
     }
     const auto n = static_cast<std::int64_t>(m_s.size());
-#pragma omp parallel for schedule(static)
+    int too_full = 0;
+#pragma omp parallel for schedule(static) reduction(max : too_full)
     for (std::int64_t i = 0; i < n; ++i) {
       const std::size_t c = dem_cell(m_s.x[i], m_s.y[i]);
       const VolumeCount add = volume.data[c];
       if (add == 0) continue;
       const VolumeCount share = add / count[c];
       const VolumeCount mine = share + (first[c] == static_cast<std::uint32_t>(i) ? add - share * count[c] : 0);
-      // Rain brings no horizontal momentum: the column slows as it gains mass.
-      const double keep = static_cast<double>(m_s.volume[i]) / static_cast<double>(m_s.volume[i] + mine);
-      m_s.u[i] = static_cast<float>(m_s.u[i] * keep);
-      m_s.v[i] = static_cast<float>(m_s.v[i] * keep);
-      m_s.d[i] = static_cast<float>(m_s.d[i] / keep);
-      m_s.volume[i] += mine;
+      if (!take_rain(static_cast<std::size_t>(i), mine)) too_full = 1;
     }
+    // A cell with no particle centre but under a particle's footprint gives its rain to that particle
+    // (cells in order, so the sums are the same on every run).
+    for (std::size_t c = 0; c < cells && !too_full; ++c) {
+      const VolumeCount add = volume.data[c];
+      const std::uint32_t i = m_cover_owner[c];
+      if (add == 0 || count[c] > 0 || i == k_no_particle) continue;
+      if (!take_rain(i, add)) too_full = 1;
+    }
+    if (too_full)
+      throw NumericalError(fmt_particle_cap_message());
     Particles born;
     for (std::size_t c = 0; c < cells; ++c) {
       const VolumeCount add = volume.data[c];
       m_held += add;
-      if (add == 0 || count[c] > 0) continue;
+      if (add == 0 || count[c] > 0 || m_cover_owner[c] != k_no_particle) continue;
       const int ix = static_cast<int>(c % static_cast<std::size_t>(m_p.nx));
       const int iy = static_cast<int>(c / static_cast<std::size_t>(m_p.nx));
       born.push((static_cast<float>(ix) + 0.5f) * m_p.cell_dx, (static_cast<float>(iy) + 0.5f) * m_p.cell_dy, add);
@@ -194,7 +231,7 @@ public:
   }
 
   void restore_state(const SolverState& s) override {
-    m_maps_fresh = false;
+    invalidate();
     m_s = s.particles;
     m_outflow = s.outflow;
     m_time = s.time;
@@ -248,6 +285,7 @@ private:
 
   // --- 1. sort ------------------------------------------------------------------------------------
   void sort_and_bin() {
+    m_cover_fresh = false;  // the owners are particle indices, which the sort permutes
     float h_top = 0;
     for (float h : m_s.h) h_top = std::max(h_top, h);
     // Cells at least the largest h (so 2h fits two cells) and the splat's h, with room for h to grow.
@@ -419,12 +457,18 @@ private:
   /// farther than 2 max(h_i, their own max h).
   template <class F>
   void for_pairs(float x, float y, float hi, const F& f) const {
-    for_cells_within(x, y, 2.0f * std::max(hi, m_h_top), [&](std::size_t c, int cx, int cy) {
+    for_reaching(x, y, 2.0f * std::max(hi, m_h_top), [&](std::size_t c) { return 2.0f * std::max(hi, m_cell_h[c]); }, f);
+  }
+  /// Calls f(j) for every particle j in the neighbour cells within `radius` of (x, y) whose box lies
+  /// closer to (x, y) than reach(c) [m], in sorted order.
+  template <class Reach, class F>
+  void for_reaching(float x, float y, float radius, const Reach& reach_of, const F& f) const {
+    for_cells_within(x, y, radius, [&](std::size_t c, int cx, int cy) {
       if (m_start[c] == m_start[c + 1]) return;
       // Distance from (x, y) to the cell's box.
       const float bx = std::max({0.0f, static_cast<float>(cx) * m_nb_size - x, x - static_cast<float>(cx + 1) * m_nb_size});
       const float by = std::max({0.0f, static_cast<float>(cy) * m_nb_size - y, y - static_cast<float>(cy + 1) * m_nb_size});
-      const float reach = 2.0f * std::max(hi, m_cell_h[c]);
+      const float reach = reach_of(c);
       if (bx * bx + by * by >= reach * reach) return;
       for (std::uint32_t j = m_start[c]; j < m_start[c + 1]; ++j) f(j);
     });
@@ -573,6 +617,7 @@ private:
       });
       if (best == std::numeric_limits<std::uint32_t>::max()) continue;
       const std::size_t j = best;
+      if (m_s.volume[i] > k_particle_volume_cap - m_s.volume[j]) continue;  // the pair would pass the cap: keep both
       const double vi = static_cast<double>(m_s.volume[i]), vj = static_cast<double>(m_s.volume[j]), v = vi + vj;
       const auto x = static_cast<float>((vi * xi + vj * m_s.x[j]) / v);
       const auto y = static_cast<float>((vi * yi + vj * m_s.y[j]) / v);
@@ -628,6 +673,36 @@ private:
   /// the particles' (to rounding). A particle whose kernel meets no such cell centre keeps its volume in
   /// its own cell. A gather per cell, so deterministic. speed: the volume-weighted |u| instead.
   /// Both maps in one pass, once per state of the particles (a step, new water or a restore invalidates them).
+  void invalidate() {
+    m_maps_fresh = false;
+    m_cover_fresh = false;
+  }
+  /// Each valid DEM cell whose centre lies within a particle's footprint (the disc of its area V / d
+  /// around it) and whose bed lies below that particle's surface: the nearest such particle (the
+  /// lower index on a tie), else k_no_particle.
+  void refresh_cover() {
+    if (m_cover_fresh) return;
+    const std::size_t cells = static_cast<std::size_t>(m_p.nx) * static_cast<std::size_t>(m_p.ny);
+    m_cover_owner.assign(cells, k_no_particle);
+    std::vector<float> best(cells, std::numeric_limits<float>::infinity());
+    refresh_surfaces();
+    for (std::size_t i = 0; i < m_s.size(); ++i) {
+      const float area = m_s.d[i] > 0 ? static_cast<float>(m_s.volume[i]) * k_unit / m_s.d[i] : 0.0f;
+      const float r = std::sqrt(area / static_cast<float>(M_PI));
+      const float xi = m_s.x[i], yi = m_s.y[i];
+      for_cells_near(xi, yi, r, [&](int ix, int iy, float xc, float yc) {
+        if (!splat_target(i, ix, iy)) return;
+        const float r2 = (xc - xi) * (xc - xi) + (yc - yi) * (yc - yi);
+        const std::size_t c = static_cast<std::size_t>(iy) * m_p.nx + ix;
+        if (r2 <= r * r && r2 < best[c]) {
+          best[c] = r2;
+          m_cover_owner[c] = static_cast<std::uint32_t>(i);
+        }
+      });
+    }
+    m_cover_fresh = true;
+  }
+
   void refresh_maps() {
     if (m_maps_fresh) return;
     m_depth_map = core::Grid<float>(m_p.nx, m_p.ny, 0.0f);
@@ -650,8 +725,13 @@ private:
       });
       norm[i] = s > 0 ? 1.0f / s : 0.0f;
     }
+    // The splat's reach per neighbour cell, 2 max splat_h of its particles, so that a DEM cell visits
+    // only the neighbour cells whose particles can reach it.
+    std::vector<float> bin_reach(m_start.size() - 1, 0.0f);
     float h_top = m_splat_h;
-    for (std::size_t i = 0; i < n; ++i) h_top = std::max(h_top, splat_h(static_cast<std::int64_t>(i)));
+    for (std::size_t b = 0; b < bin_reach.size(); ++b)
+      for (std::uint32_t j = m_start[b]; j < m_start[b + 1]; ++j) bin_reach[b] = std::max(bin_reach[b], 2.0f * splat_h(j));
+    for (float r : bin_reach) h_top = std::max(h_top, 0.5f * r);
     const auto cells = static_cast<std::int64_t>(m_depth_map.size());
 #pragma omp parallel for schedule(dynamic, 1024)
     for (std::int64_t c = 0; c < cells; ++c) {
@@ -659,7 +739,7 @@ private:
       const int ix = static_cast<int>(c % m_p.nx), iy = static_cast<int>(c / m_p.nx);
       const float xc = (static_cast<float>(ix) + 0.5f) * m_p.cell_dx, yc = (static_cast<float>(iy) + 0.5f) * m_p.cell_dy;
       double vol = 0, mom = 0;
-      for_near(xc, yc, 2.0f * h_top, [&](std::uint32_t j) {
+      for_reaching(xc, yc, 2.0f * h_top, [&](std::size_t b) { return bin_reach[b]; }, [&](std::uint32_t j) {
         double w = 0;
         if (norm[j] > 0) {
           if (!splat_target(j, ix, iy)) return;
@@ -708,6 +788,8 @@ private:
   std::vector<unsigned char> m_tmp_bytes;
   core::Grid<float> m_depth_map, m_speed_map;
   bool m_maps_fresh = false;  ///< the maps belong to the particles as they are
+  bool m_cover_fresh = false;  ///< m_cover_owner belongs to the particles as they are
+  std::vector<std::uint32_t> m_cover_owner;  ///< per DEM cell: the particle whose footprint takes its rain, or k_no_particle
   float m_separating_share = 0.3f;  ///< of alpha, for pairs moving apart
   float m_nb_size = 1;
   float m_h_top = 1;  ///< the largest h of the last depth pass [m]

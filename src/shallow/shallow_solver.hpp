@@ -77,11 +77,13 @@ public:
   virtual StepReport step(double dt) = 0;
   /// The largest stable step [s] of the present state (CFL on the wave speed, acceleration bound).
   [[nodiscard]] virtual double stable_dt() = 0;
-  /// 1 for every DEM cell that holds a particle centre now.
+  /// 1 for every DEM cell that holds a particle centre now, or lies under a particle's footprint (the
+  /// disc of its area V / d, where the bed is below its surface): the cells whose rain goes to particles.
   [[nodiscard]] virtual core::Grid<std::uint8_t> wet_cells() = 0;
   /// Rain as mass: each cell's volume goes to the particles whose centres lie in it, in equal integer
-  /// shares (the first takes the remainder; momentum is kept, so they slow); a cell with no particle
-  /// gives birth to one at its centre holding the whole volume.
+  /// shares (the first takes the remainder; momentum is kept, so they slow); else to the nearest
+  /// particle whose footprint covers it; a cell with neither gives birth to a particle at its centre
+  /// holding the whole volume.
   virtual void add_cell_volume(const core::Grid<physics::VolumeCount>& volume) = 0;
   /// Water depth [m] per DEM cell: each particle's volume spread over the cells by a kernel normalised
   /// to it, so the volume under the map equals the particles' (to rounding).

@@ -14,9 +14,11 @@ namespace {
 const std::string k_exe = RAINFLOOD_EXE;
 const std::filesystem::path k_demo = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "demo.toml";
 const std::filesystem::path k_sample = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "valley_utm33n_8m_small.tif";
+// The demo's storm on the small valley: particles at the DEM cell, rain handed over every 0.1 s.
+const std::string k_small_flow = " --set shallow.resolution_m=0 --set shallow.birth_depth_m=0.001 --set run.rain_dt_s=0.1";
 
 std::string render_command(const TempDir& out, const std::string& extra) {
-  return k_exe + " render " + test_support::quoted(k_demo) + " --set dem.path=" + test_support::quoted(k_sample) +
+  return k_exe + " render " + test_support::quoted(k_demo) + " --set dem.path=" + test_support::quoted(k_sample) + k_small_flow +
          " --out " + test_support::quoted(out.path()) + " " + extra;
 }
 
@@ -73,7 +75,7 @@ TEST(Preview, TheWindowDrawsTheRunUnderXvfb) {
   TempDir out("preview");
   const auto shot = out / "window.png";
   const auto r = test_support::run_command("xvfb-run -a -s '-screen 0 800x600x24' " + k_exe + " preview " + test_support::quoted(k_demo) +
-                                           " --set dem.path=" + test_support::quoted(k_sample) +
+                                           " --set dem.path=" + test_support::quoted(k_sample) + k_small_flow +
                                            " --frames 4 --every 5 --width 400 --height 300 --screenshot " + test_support::quoted(shot));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("preview: 4 frames"), std::string::npos) << r.output;

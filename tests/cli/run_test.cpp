@@ -63,6 +63,21 @@ void expect_complete_run(const std::filesystem::path& out, const std::filesystem
     for (int i = 0; i < 6; ++i) EXPECT_NEAR(gt[i], gt_in[i], 1e-9 * std::max(1.0, std::abs(gt_in[i])));
     EXPECT_TRUE(test_support::same_srs(ds->GetSpatialRef(), input->GetSpatialRef()));
   }
+  // Each map has its QGIS style beside it; the report and its quicklooks are there, the pictures readable.
+  for (const auto& name : k_maps) {
+    auto qml = out / name;
+    EXPECT_TRUE(std::filesystem::exists(qml.replace_extension(".qml"))) << qml;
+  }
+  for (const char* png : {"max_depth.png", "hazard.png", "arrival_time.png"}) {
+    auto ds = test_support::gdal_open(out / png);
+    ASSERT_TRUE(ds) << "GDAL cannot open the quicklook " << png;
+    EXPECT_GT(ds->GetRasterXSize(), 400) << png;
+    EXPECT_GE(ds->GetRasterCount(), 3) << png;
+  }
+  const std::string report = read_text(out / "report.html");
+  EXPECT_NE(report.find("Finished:"), std::string::npos);
+  EXPECT_NE(report.find("The mass balance closes exactly"), std::string::npos);
+  EXPECT_NE(report.find("data:image/png;base64,"), std::string::npos);
   const auto nc = test_support::gdal_open(out / "flood.nc");
   ASSERT_TRUE(nc) << "GDAL cannot open flood.nc";
   // xarray, as a GIS user's client.
@@ -152,6 +167,10 @@ TEST_P(ResumeEngine, InterruptedAndResumedEqualsUninterrupted) {
   EXPECT_NE(cut.output.find("--resume"), std::string::npos) << cut.output;
   EXPECT_TRUE(std::filesystem::exists(dir / "cut" / "checkpoint.bin"));
   for (const auto& name : k_maps) EXPECT_TRUE(std::filesystem::exists(dir / "cut" / name)) << "products so far: " << name;
+  // The report of what it has says it was interrupted, and how to go on.
+  const std::string cut_report = read_text(dir / "cut" / "report.html");
+  EXPECT_NE(cut_report.find("Interrupted at"), std::string::npos);
+  EXPECT_NE(cut_report.find("rainflood run --resume"), std::string::npos);
   const auto resumed = run_command(k_exe + " run --resume " + quoted(dir / "cut"));
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_EQ(read_text(dir / "cut" / "mass_balance.csv"), read_text(dir / "whole" / "mass_balance.csv"));
@@ -276,6 +295,20 @@ TEST(Run, ARegionalDemOf1KmCellsRunsOnTheShallowEngine) {
               summary["wall_time_s"].get<double>(), summary["particles"]["now"].get<long long>());
 }
 
+TEST(Run, TheDemSizeCheckUsesTheScenariosShallowResolution) {
+  // The town (512 x 512 cells of 2 m) with every cell wet: about 58 MiB at the DEM cell, about 20 MiB
+  // with particles 20 m apart. A 32 MiB limit refuses the first and lets the second through.
+  TempDir dir("run_size_check");
+  const auto town = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "town_utm33n_2m.tif";
+  const std::string common = " --dem " + quoted(town) + " --rain-mm-h 10 --rain-hours 0.01 --end-hours 0.01 --set run.rain_dt_s=10"
+                             " --set run.memory_limit_gib=0.03125";
+  const auto refused = run_command(k_exe + " run" + common + " --out " + quoted(dir / "fine"));
+  EXPECT_EQ(refused.exit_code, 2) << refused.output;
+  EXPECT_NE(refused.output.find("every cell wet (shallow.resolution_m = the DEM cell)"), std::string::npos) << refused.output;
+  const auto coarse = run_command(k_exe + " run" + common + " --set shallow.resolution_m=20 --out " + quoted(dir / "coarse"));
+  EXPECT_EQ(coarse.exit_code, 0) << coarse.output;
+}
+
 TEST(Run, WithNoArgumentsPrintsAShortUsage) {
   const auto r = run_command(k_exe + " run");
   EXPECT_EQ(r.exit_code, 2) << r.output;
@@ -320,7 +353,8 @@ TEST(Run, BadScenariosGetOneLineErrors) {
       {" --dem " + quoted(dem) + " --set run.engine=swe", "run.engine = \"swe\": expected shallow | sph3d"},
       {" --dem " + quoted(dem) + " --set sph.manning_n=-0.1", "sph.manning_n = -0.1: expected >= 0 and <= 1"},
       {" --dem " + quoted(dem) + " --set shallow.resolution_m=0.001 --set run.memory_limit_gib=1",
-       "shallow.resolution_m = 0.001 m: up to"},
+       "every cell wet (shallow.resolution_m = 0.001 m), but only 1.00 GiB of memory is available; expected a coarser "
+       "shallow.resolution_m"},
       {" --dem " + quoted(dem) + " --set shallow.cfl=0", "shallow.cfl = 0: expected >= 0.01 and <= 1"},
   };
   for (const auto& c : cases) {

@@ -38,12 +38,13 @@ std::vector<float> band(const std::filesystem::path& p, int& nx, int& ny) {
 
 TEST(Validation, RainOnTheSampleValleySettlesAsFillSpillMerge) {
   TempDir dir("val_rain_on_dem");
-  const auto toml = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "demo.toml";
   const auto dem = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "valley_utm33n_8m_small.tif";
   const auto out = dir / "out";
-  const auto r = run_command(std::string(RAINFLOOD_EXE) + " run " + quoted(toml) + " --out " + quoted(out) +
+  // The shallow-water engine at the DEM cell, rain handed over every 0.1 s.
+  const auto r = run_command(std::string(RAINFLOOD_EXE) + " run --dem " + quoted(dem) + " --out " + quoted(out) +
                              " --rain-mm-h 100 --rain-hours 0.0833 --end-hours 0.3333 --output-every-s 300"
-                             " --set sph.edges=closed --set sph.nodata=closed");
+                             " --set sph.edges=closed --set sph.nodata=closed --set sph.manning_n=0.035 --set run.rain_dt_s=0.1"
+                             " --set rain.birth_height_m=20");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::ifstream in(out / "summary.json");
   const auto summary = nlohmann::json::parse(in);
