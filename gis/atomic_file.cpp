@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <fstream>
 #include <system_error>
 
 #include "core/error.hpp"
@@ -27,6 +28,16 @@ void AtomicFile::commit() {
   std::filesystem::rename(m_temp, m_final, ec);
   if (ec) throw IoError("gis: cannot rename '" + m_temp.string() + "' to '" + m_final.string() + "': " + ec.message());
   m_committed = true;
+}
+
+void write_file_atomically(const std::filesystem::path& path, const std::string& bytes) {
+  AtomicFile file(path);
+  {
+    std::ofstream o(file.temp_path(), std::ios::binary);
+    o.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    if (!o) throw IoError("gis: cannot write '" + file.temp_path().string() + "'");
+  }
+  file.commit();
 }
 
 }  // namespace rainflood::gis

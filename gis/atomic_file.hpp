@@ -1,6 +1,7 @@
 #pragma once
 // Write-then-rename: a product appears under its final name only when it is complete.
 #include <filesystem>
+#include <string>
 
 namespace rainflood::gis {
 
@@ -22,5 +23,8 @@ private:
   std::filesystem::path m_temp;
   bool m_committed = false;
 };
+
+/// Writes `bytes` to `path` through an AtomicFile. Throws IoError if the write or the rename fails.
+void write_file_atomically(const std::filesystem::path& path, const std::string& bytes);
 
 }  // namespace rainflood::gis

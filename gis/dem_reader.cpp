@@ -133,25 +133,21 @@ Dem read_dem(const std::filesystem::path& path, const DemReadOptions& options) {
 
   ground_cell_size(info.grid, info.geographic, info.linear_unit_m, info.cell_width_m, info.cell_height_m);
   info.memory = terrain::estimate_run_memory(info.grid.nx, info.grid.ny, info.cell_width_m, info.cell_height_m);
-  const double need = options.shallow_engine
-                          ? shallow::estimate_memory(info.grid.nx, info.grid.ny, info.cell_width_m, info.cell_height_m,
-                                                    options.shallow_resolution_m)
-                                .bytes
-                          : info.memory.bytes;
   const std::uint64_t limit = options.memory_limit_bytes.value_or(terrain::available_memory_bytes());
-  const double shallow_resolution =  // [m]: the scenario's, or the DEM cell
-      options.shallow_resolution_m > 0 ? options.shallow_resolution_m : std::sqrt(info.cell_width_m * info.cell_height_m);
-  if (limit > 0 && need > static_cast<double>(limit)) {
-    fail(path, std::to_string(info.grid.nx) + " x " + std::to_string(info.grid.ny) + " cells need about " + human_bytes(need) +
-                   (options.shallow_engine ? " for a shallow-water run with every cell wet (shallow.resolution_m = " +
-                                                        (options.shallow_resolution_m > 0 ? fmt_metres(options.shallow_resolution_m) : std::string("the DEM cell")) + ")"
-                                                  : std::string(" for a run at the default particle spacing")) +
-                   ", but only " + human_bytes(static_cast<double>(limit)) + " of memory is available; " +
-                   (options.shallow_engine
-                        ? "expected a coarser shallow.resolution_m (at least about " +
-                              fmt_metres(shallow_resolution * std::sqrt(need / static_cast<double>(limit))) +
-                              "), or crop or coarsen the DEM"
-                        : std::string("crop or coarsen the DEM")));
+  const auto available = static_cast<double>(limit);
+  const std::string cells = std::to_string(info.grid.nx) + " x " + std::to_string(info.grid.ny) + " cells need about ";
+  if (options.shallow_engine) {
+    const shallow::MemoryEstimate e = shallow::estimate_memory(info.grid.nx, info.grid.ny, info.cell_width_m, info.cell_height_m,
+                                                               options.shallow_resolution_m);
+    if (limit > 0 && e.bytes > available)
+      fail(path, cells + human_bytes(e.bytes) + " for a shallow-water run with every cell wet (shallow.resolution_m = " +
+                     (options.shallow_resolution_m > 0 ? fmt_metres(e.resolution_m) : std::string("the DEM cell")) +
+                     "), but only " + human_bytes(available) + " of memory is available; expected a coarser shallow.resolution_m " +
+                     "(at least about " + fmt_metres(e.resolution_m * std::sqrt(e.bytes / available)) +
+                     "), or crop or coarsen the DEM");
+  } else if (limit > 0 && info.memory.bytes > available) {
+    fail(path, cells + human_bytes(info.memory.bytes) + " for a run at the default particle spacing, but only " + human_bytes(available) +
+                   " of memory is available; crop or coarsen the DEM");
   }
   if (options.metadata_only) return dem;
 

@@ -6,7 +6,6 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 
 #include "app/commands.hpp"
@@ -135,11 +134,7 @@ int run_rain(const RainArgs& a, const std::string& command_line) {
     j["volume_m3"]["storm_i_a_t"] = expected;
     j["volume_relative_error"] = expected > 0 ? (totals.released_m3() - expected) / expected : 0.0;
   }
-  {
-    gis::AtomicFile file(out / "rain_balance.json");
-    std::ofstream(file.temp_path()) << j.dump(2) << "\n";
-    file.commit();
-  }
+  gis::write_file_atomically(out / "rain_balance.json", j.dump(2) + "\n");
   std::cout << fmt::format("rain: {:.3f} m3 delivered, {:.3f} m3 in flight, {:.3f} m3 fell outside", totals.delivered_m3(),
                            totals.in_flight_m3(), totals.outside_m3());
   if (std::isfinite(expected)) std::cout << fmt::format(" (storm I*A*t = {:.3f} m3)", expected);

@@ -7,7 +7,6 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 
 #include "app/checkpoint.hpp"
@@ -144,12 +143,6 @@ std::string balance_row(double t, const pipeline::WaterBalance& b, double depth_
                      physics::to_m3(b.inflow_delivered), physics::to_m3(b.held), physics::to_m3(b.outflow),
                      physics::to_m3(b.matrix_remainder + b.inflow_remainder), b.error_m3(), physics::to_m3(b.rain_in_flight),
                      physics::to_m3(b.rain_outside), depth_volume, ratio, wet_area, max_depth);
-}
-
-void write_text(const fs::path& path, const std::string& text) {
-  gis::AtomicFile file(path);
-  std::ofstream(file.temp_path()) << text;
-  file.commit();
 }
 
 /// The paper's 3D SPH (run.engine = "sph3d"): solver, memory check, carpet, coupling and hand-off.
@@ -333,7 +326,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   } else {
     nc = std::make_unique<gis::NetcdfSeriesWriter>(out / "flood.nc", dem.info.grid, nc_vars, nc_opt);
     nc->write_static("elevation", dem.elevation_on_input);
-    write_text(out / k_scenario_as_run, scenario::to_toml(sc));
+    gis::write_file_atomically(out / k_scenario_as_run, scenario::to_toml(sc));
   }
 
   auto to_input = [&](const core::Grid<float>& g) { return dem.transfer.to_input(g, gis::Resampling::Bilinear); };
@@ -356,16 +349,11 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
       std::cerr << fmt::format("\nrainflood: warning: at t = {:.0f} s the volume under the depth map ({:.4g} m3) is {:.3f} x the "
                                "particles' water ({:.4g} m3); expected {:.2f}..{:.2f} (the depth resolution is about {:.2f} m)\n",
                                t, depth_volume, ratio, held, 1 - allowed, 1 + allowed, run.resolution_m());
-    double wet_area = 0, max_depth = 0;
-    for (std::size_t c = 0; c < st.depth.size(); ++c) {
-      if (!terrain.valid.data[c]) continue;
-      if (st.depth.data[c] > sc.arrival_threshold_m) wet_area += terrain.dx * terrain.dy;
-      max_depth = std::max(max_depth, static_cast<double>(st.depth.data[c]));
-    }
-    rows.push_back(balance_row(t, b, depth_volume, ratio, wet_area, max_depth));
+    rows.push_back(balance_row(t, b, depth_volume, ratio, products::wet_area(terrain, st.depth, sc.arrival_threshold_m),
+                               products::largest_depth(terrain, st.depth)));
     std::string csv = std::string(k_balance_header) + "\n";
     for (const auto& r : rows) csv += r + "\n";
-    write_text(out / "mass_balance.csv", csv);
+    gis::write_file_atomically(out / "mass_balance.csv", csv);
   };
   auto checkpoint = [&](double wall_now) {
     Checkpoint c;
@@ -435,12 +423,8 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   }
 
   const pipeline::WaterBalance b = run.balance();
-  double wet_area = 0, max_depth = 0;
-  for (std::size_t c = 0; c < maps.max_depth.size(); ++c) {
-    if (!terrain.valid.data[c]) continue;
-    if (maps.final_depth.data[c] > sc.arrival_threshold_m) wet_area += terrain.dx * terrain.dy;
-    max_depth = std::max(max_depth, static_cast<double>(maps.max_depth.data[c]));
-  }
+  const double wet_area = products::wet_area(terrain, maps.final_depth, sc.arrival_threshold_m);
+  const double max_depth = products::largest_depth(terrain, maps.max_depth);
   nlohmann::json j;
   j["interrupted"] = interrupted;
   j["simulated_time_s"] = run.time();
@@ -458,7 +442,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   j["depth_to_sph_volume_ratio"] = ratio;
   j["wet_area_m2"] = wet_area;
   j["max_depth_m"] = max_depth;
-  write_text(out / "summary.json", j.dump(2) + "\n");
+  gis::write_file_atomically(out / "summary.json", j.dump(2) + "\n");
   RunReportInput report_in;
   report_in.dem = &dem;
   report_in.maps = &maps;

@@ -6,7 +6,6 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
-#include <fstream>
 #include <map>
 #include <sstream>
 
@@ -22,16 +21,6 @@ namespace rainflood::app {
 namespace {
 
 namespace fs = std::filesystem;
-
-void write_bytes(const fs::path& path, const std::string& bytes) {
-  gis::AtomicFile file(path);
-  {
-    std::ofstream o(file.temp_path(), std::ios::binary);
-    o.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    if (!o) throw IoError("cannot write " + file.temp_path().string());
-  }
-  file.commit();
-}
 
 std::pair<double, double> finite_range(const core::Grid<float>& g) {
   double lo = INFINITY, hi = -INFINITY;
@@ -129,7 +118,7 @@ void write_product_style(const fs::path& tif, const core::Grid<float>& values, P
   }
   fs::path qml = tif;
   qml.replace_extension(".qml");
-  write_bytes(qml, report::qgis_raster_style(s));
+  gis::write_file_atomically(qml, report::qgis_raster_style(s));
 }
 
 fs::path write_run_report(const fs::path& out, const RunReportInput& in) {
@@ -177,7 +166,7 @@ fs::path write_run_report(const fs::path& out, const RunReportInput& in) {
                     "arrival_time.png", "arrival_time.tif", report::render_quicklook(frame, maps.arrival_time, spec).png});
   }
   for (const auto& p : pics)
-    write_bytes(out / p.png_file, std::string(p.png.begin(), p.png.end()));
+    gis::write_file_atomically(out / p.png_file, std::string(p.png.begin(), p.png.end()));
 
   // Plots over time, from the mass balance rows.
   auto cols = balance_columns(in.balance_header, in.balance_rows);
@@ -232,7 +221,7 @@ fs::path write_run_report(const fs::path& out, const RunReportInput& in) {
   for (const auto& [file, what] : in.products) page.products.push_back({file, what});
   for (const auto& p : pics) page.products.push_back({p.png_file, "quicklook of " + p.product_file});
   const fs::path report = out / "report.html";
-  write_bytes(report, report::render_html(page));
+  gis::write_file_atomically(report, report::render_html(page));
   return report;
 }
 

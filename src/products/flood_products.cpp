@@ -45,6 +45,20 @@ double volume_under(const terrain::Terrain& t, const core::Grid<float>& depth) {
   return v * t.dx * t.dy;
 }
 
+double wet_area(const terrain::Terrain& t, const core::Grid<float>& depth, double threshold_m) {
+  std::size_t wet = 0;
+  for (std::size_t c = 0; c < depth.size(); ++c)
+    if (t.valid.data[c] && depth.data[c] > threshold_m) ++wet;
+  return static_cast<double>(wet) * t.dx * t.dy;
+}
+
+double largest_depth(const terrain::Terrain& t, const core::Grid<float>& depth) {
+  double top = 0;
+  for (std::size_t c = 0; c < depth.size(); ++c)
+    if (t.valid.data[c]) top = std::max(top, static_cast<double>(depth.data[c]));
+  return top;
+}
+
 FloodMaps::FloodMaps(const terrain::Terrain& t, double arrival_threshold_m) : m_t(t), m_threshold(arrival_threshold_m) {
   const float nan = std::nanf("");
   for (auto* g : {&max_depth, &max_speed, &time_of_max_depth, &duration, &hazard, &final_depth})

@@ -27,6 +27,12 @@ WaterState water_state(const terrain::Terrain& t, const core::Grid<float>& depth
 /// Volume under a depth grid [m^3].
 double volume_under(const terrain::Terrain& t, const core::Grid<float>& depth);
 
+/// Area [m^2] of the valid cells deeper than threshold_m.
+double wet_area(const terrain::Terrain& t, const core::Grid<float>& depth, double threshold_m);
+
+/// The largest depth [m] over the valid cells; 0 when none is above 0 (NaN cells are skipped).
+double largest_depth(const terrain::Terrain& t, const core::Grid<float>& depth);
+
 class FloodMaps {
 public:
   FloodMaps(const terrain::Terrain& t, double arrival_threshold_m);

@@ -149,10 +149,6 @@ public:
 
   void add_cell_volume(const core::Grid<VolumeCount>& volume) override {
     refresh_cover();  // the footprints of the particles as wet_cells() saw them
-    const std::vector<std::uint32_t> owner = m_cover_owner;
-    invalidate();
-    m_cover_owner = owner;
-    m_cover_fresh = true;
     // Particles per cell, in their present order (deterministic).
     const std::size_t cells = volume.size();
     std::vector<std::uint32_t> count(cells, 0);
@@ -181,8 +177,10 @@ public:
       if (add == 0 || count[c] > 0 || i == k_no_particle) continue;
       if (!take_rain(i, add)) too_full = 1;
     }
-    if (too_full)
+    if (too_full) {
+      invalidate();
       throw NumericalError(fmt_particle_cap_message());
+    }
     Particles born;
     for (std::size_t c = 0; c < cells; ++c) {
       const VolumeCount add = volume.data[c];
@@ -196,6 +194,7 @@ public:
       for (auto v : born.volume) m_held -= v;  // add_particles books them
       add_particles(born);
     }
+    invalidate();  // the volumes changed: the maps and the footprints
   }
 
   [[nodiscard]] core::Grid<float> depth_map() override {

@@ -78,6 +78,19 @@ struct FlatScene {
   report::MapFrame frame{&elevation, 5.0, 5.0, "WGS 84 / UTM zone 33N (EPSG:32633)"};
 };
 
+using XmlPtr = std::unique_ptr<CPLXMLNode, decltype(&CPLDestroyXMLNode)>;
+
+/// `text` parsed by GDAL's XML parser (null if it is not well-formed).
+XmlPtr parse_xml(const std::string& text) { return {CPLParseXMLString(text.c_str()), CPLDestroyXMLNode}; }
+
+/// The attribute `name` of every <item> child of a colour ramp shader, in order (`missing` where absent).
+std::vector<std::string> item_attribute(const CPLXMLNode* shader, const char* name, const char* missing = "") {
+  std::vector<std::string> out;
+  for (const CPLXMLNode* n = shader->psChild; n; n = n->psNext)
+    if (n->eType == CXT_Element && std::string(n->pszValue) == "item") out.emplace_back(CPLGetXMLValue(n, name, missing));
+  return out;
+}
+
 /// The picture pixel at the centre of grid cell (ix, iy).
 std::pair<int, int> pixel_of(const report::Quicklook& q, int ix, int iy) {
   return {q.map_x + static_cast<int>((ix + 0.5) / q.cells_per_px), q.map_y + static_cast<int>((iy + 0.5) / q.cells_per_px)};
@@ -151,7 +164,7 @@ TEST(Report, QgisStyleIsXmlNamingBandOneAndTheRange) {
   style.transparent_at_or_below = 0;
   style.ramp = report::depth_ramp();
   const std::string qml = report::qgis_raster_style(style);
-  std::unique_ptr<CPLXMLNode, decltype(&CPLDestroyXMLNode)> root(CPLParseXMLString(qml.c_str()), CPLDestroyXMLNode);
+  const XmlPtr root = parse_xml(qml);
   ASSERT_NE(root, nullptr) << qml;
   const CPLXMLNode* renderer = CPLGetXMLNode(root.get(), "=qgis.pipe.rasterrenderer");
   ASSERT_NE(renderer, nullptr) << qml;
@@ -163,12 +176,8 @@ TEST(Report, QgisStyleIsXmlNamingBandOneAndTheRange) {
   ASSERT_NE(shader, nullptr);
   EXPECT_STREQ(CPLGetXMLValue(shader, "colorRampType", ""), "INTERPOLATED");
   std::vector<double> values;
-  std::vector<std::string> alphas;
-  for (const CPLXMLNode* n = shader->psChild; n; n = n->psNext)
-    if (n->eType == CXT_Element && std::string(n->pszValue) == "item") {
-      values.push_back(std::atof(CPLGetXMLValue(n, "value", "nan")));
-      alphas.emplace_back(CPLGetXMLValue(n, "alpha", ""));
-    }
+  for (const auto& v : item_attribute(shader, "value", "nan")) values.push_back(std::atof(v.c_str()));
+  const std::vector<std::string> alphas = item_attribute(shader, "alpha");
   // The dry item (transparent at 0), then the ramp's stops above 0 over [0, 2.5].
   ASSERT_EQ(values.size(), report::depth_ramp().size());
   EXPECT_EQ(alphas.front(), "0");
@@ -182,14 +191,12 @@ TEST(Report, HazardStyleHasTheRatingClassesAndAnOpenLastClass) {
   style.classes = report::hazard_classes();
   style.maximum = 3;
   const std::string qml = report::qgis_raster_style(style);
-  std::unique_ptr<CPLXMLNode, decltype(&CPLDestroyXMLNode)> root(CPLParseXMLString(qml.c_str()), CPLDestroyXMLNode);
+  const XmlPtr root = parse_xml(qml);
   ASSERT_NE(root, nullptr) << qml;
   const CPLXMLNode* shader = CPLGetXMLNode(root.get(), "=qgis.pipe.rasterrenderer.rastershader.colorrampshader");
   ASSERT_NE(shader, nullptr) << qml;
   EXPECT_STREQ(CPLGetXMLValue(shader, "colorRampType", ""), "DISCRETE");
-  std::vector<std::string> values;
-  for (const CPLXMLNode* n = shader->psChild; n; n = n->psNext)
-    if (n->eType == CXT_Element && std::string(n->pszValue) == "item") values.emplace_back(CPLGetXMLValue(n, "value", ""));
+  const std::vector<std::string> values = item_attribute(shader, "value");
   EXPECT_EQ(values, (std::vector<std::string>{"0.75", "1.25", "2", "inf"}));
 }
 
@@ -198,7 +205,7 @@ TEST(Report, PlotIsWellFormedSvgWithOneLinePerSeries) {
   p.lines.push_back({"rain in", {0, 10, 20, 30}, "#1f77b4"});
   p.lines.push_back({"held", {0, 8, NAN, 25}, "#2ca02c"});
   const std::string svg = report::plot_svg(p);
-  std::unique_ptr<CPLXMLNode, decltype(&CPLDestroyXMLNode)> root(CPLParseXMLString(svg.c_str()), CPLDestroyXMLNode);
+  const XmlPtr root = parse_xml(svg);
   ASSERT_NE(root, nullptr) << svg;
   int lines = 0;
   std::vector<std::string> points;
