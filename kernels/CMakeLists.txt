@@ -2,10 +2,10 @@
 add_library(rainflood_cuda STATIC
   rain_cuda_model.cu
   sph_cuda_solver.cu
+  shallow_cuda_solver.cu
   carpet_cuda.cu
   device_hand_off.cu
   device_rates.cu
-  shallow_physics_check.cu
 )
 target_include_directories(rainflood_cuda PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(rainflood_cuda PUBLIC rainflood_core CUDA::cudart PRIVATE rainflood_warnings)

@@ -8,6 +8,7 @@
 #include "core/grid.hpp"
 #include "pipeline/hand_off.hpp"
 #include "rain/rain_model.hpp"
+#include "shallow/shallow_solver.hpp"
 #include "sph/solver.hpp"
 
 namespace rainflood::cuda {
@@ -38,6 +39,10 @@ std::unique_ptr<rain::RainModel> make_cuda_rain_model(rain::RainSetup setup, rai
 /// The CUDA backend of the SPH solver (the per-particle physics of physics/sph_particle.hpp).
 /// Throws BackendUnavailable when no device is present.
 std::unique_ptr<sph::Solver> make_cuda_sph_solver(const terrain::Terrain& terrain, const sph::SphConfig& config);
+
+/// The CUDA backend of the shallow-water SPH engine (the per-particle physics of
+/// physics/shallow_passes.hpp). Throws BackendUnavailable when no device is present.
+std::unique_ptr<shallow::Solver> make_cuda_shallow_solver(const terrain::Terrain& terrain, const shallow::ShallowConfig& config);
 
 /// The CUDA carpet: the same layout and per-leaf physics as carpet::CpuCarpet, bit for bit.
 std::unique_ptr<carpet::Carpet> make_cuda_carpet(const terrain::Terrain& terrain, const carpet::CarpetConfig& config,

@@ -2,7 +2,9 @@
 // Owning device memory (cudaMalloc, never managed memory).
 #include <cuda_runtime.h>
 
+#include <algorithm>
 #include <cstddef>
+#include <utility>
 #include <vector>
 
 #include "cuda_check.cuh"
@@ -59,5 +61,14 @@ private:
   T* m_ptr = nullptr;
   std::size_t m_n = 0;
 };
+
+/// Grows b to at least n elements (by half again, at least), keeping its first `keep` elements.
+template <class T>
+void grow_keeping(DeviceBuffer<T>& b, std::size_t n, std::size_t keep, cudaStream_t s) {
+  if (b.size() >= n) return;
+  DeviceBuffer<T> bigger(std::max(n, b.size() * 3 / 2 + 1024));
+  if (keep) RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(bigger.get(), b.get(), keep * sizeof(T), cudaMemcpyDeviceToDevice, s));
+  std::swap(b, bigger);
+}
 
 }  // namespace rainflood::cuda

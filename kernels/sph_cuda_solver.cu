@@ -123,15 +123,6 @@ __global__ void place_births_kernel(const std::uint32_t* births, const std::uint
   }
 }
 
-/// Device buffer that keeps its contents when it grows.
-template <class T>
-void grow(DeviceBuffer<T>& b, std::size_t n, std::size_t keep, cudaStream_t s) {
-  if (b.size() >= n) return;
-  DeviceBuffer<T> bigger(std::max(n, b.size() * 3 / 2 + 1024));
-  if (keep) RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(bigger.get(), b.get(), keep * sizeof(T), cudaMemcpyDeviceToDevice, s));
-  std::swap(b, bigger);
-}
-
 /// Optional per-phase timing (RAINFLOOD_SPH_PROFILE=1): CUDA events between the phases of every
 /// step, summed and printed to stderr when the solver goes. Off, it costs nothing.
 class PhaseProfile {
@@ -216,14 +207,14 @@ public:
     m_birth_offset.zero(m_stream);
     std::size_t bytes = 0;
     RAINFLOOD_CUDA_CHECK(cub::DeviceScan::InclusiveSum(nullptr, bytes, births, m_birth_offset.get() + 1, cells, m_stream));
-    grow(m_temp, bytes, 0, m_stream);
+    grow_keeping(m_temp, bytes, 0, m_stream);
     RAINFLOOD_CUDA_CHECK(cub::DeviceScan::InclusiveSum(m_temp.get(), bytes, births, m_birth_offset.get() + 1, cells, m_stream));
     std::uint32_t total = 0;
     RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(&total, m_birth_offset.get() + cells, sizeof(total), cudaMemcpyDeviceToHost, m_stream));
     RAINFLOOD_CUDA_CHECK(cudaStreamSynchronize(m_stream));  // the one host read: how much to grow
     if (total == 0) return 0;
     const std::size_t n = static_cast<std::size_t>(m_n) + total;
-    for (int k = 0; k < 6; ++k) grow(*m_state[k], n, static_cast<std::size_t>(m_n), m_stream);
+    for (int k = 0; k < 6; ++k) grow_keeping(*m_state[k], n, static_cast<std::size_t>(m_n), m_stream);
     const physics::BirthPattern pattern = physics::birth_pattern(m_cell_dx, m_cell_dy, m_run.spacing_m, seed, step);
     place_births_kernel<<<blocks_for(cells), k_block, 0, m_stream>>>(births, m_birth_offset.get(), bed_view(), pattern, m_n, m_x.get(),
                                                                       m_y.get(), m_z.get(), m_vx.get(), m_vy.get(), m_vz.get());
@@ -238,13 +229,13 @@ public:
     const std::size_t n = static_cast<std::size_t>(m_n) + add;
     const std::vector<float>* host[6] = {&b.x, &b.y, &b.z, &b.vx, &b.vy, &b.vz};
     for (int k = 0; k < 6; ++k) {
-      grow(*m_state[k], n, static_cast<std::size_t>(m_n), m_stream);
+      grow_keeping(*m_state[k], n, static_cast<std::size_t>(m_n), m_stream);
       RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(m_state[k]->get() + m_n, host[k]->data(), add * sizeof(float), cudaMemcpyHostToDevice, m_stream));
     }
     // Density and pressure of the new particles read 0 until the next step, as on the CPU: a snapshot
     // taken before it (read_particles) must find them allocated.
     for (auto* d : {&m_rho, &m_p}) {
-      grow(*d, n, static_cast<std::size_t>(m_n), m_stream);
+      grow_keeping(*d, n, static_cast<std::size_t>(m_n), m_stream);
       RAINFLOOD_CUDA_CHECK(cudaMemsetAsync(d->get() + m_n, 0, add * sizeof(float), m_stream));
     }
     m_n = static_cast<std::int64_t>(n);
@@ -348,15 +339,15 @@ private:
 
   void ensure_scratch() {
     const auto n = static_cast<std::size_t>(m_n);
-    for (auto* b : {&m_rho, &m_p, &m_inv_rho, &m_p_rho2, &m_ax, &m_ay, &m_az, &m_scratch}) grow(*b, n, 0, m_stream);
-    grow(m_l, 6 * n, 0, m_stream);
-    grow(m_key, n, 0, m_stream);
-    grow(m_key_sorted, n, 0, m_stream);
-    grow(m_index, n, 0, m_stream);
-    grow(m_order, n, 0, m_stream);
-    grow(m_fate, n, 0, m_stream);
-    grow(m_keep, n, 0, m_stream);
-    grow(m_count, 1, 0, m_stream);
+    for (auto* b : {&m_rho, &m_p, &m_inv_rho, &m_p_rho2, &m_ax, &m_ay, &m_az, &m_scratch}) grow_keeping(*b, n, 0, m_stream);
+    grow_keeping(m_l, 6 * n, 0, m_stream);
+    grow_keeping(m_key, n, 0, m_stream);
+    grow_keeping(m_key_sorted, n, 0, m_stream);
+    grow_keeping(m_index, n, 0, m_stream);
+    grow_keeping(m_order, n, 0, m_stream);
+    grow_keeping(m_fate, n, 0, m_stream);
+    grow_keeping(m_keep, n, 0, m_stream);
+    grow_keeping(m_count, 1, 0, m_stream);
   }
 
   physics::ParticleView view() {
@@ -370,7 +361,7 @@ private:
 
   void save() {
     for (int k = 0; k < 6; ++k) {
-      grow(m_saved[k], static_cast<std::size_t>(m_n), 0, m_stream);
+      grow_keeping(m_saved[k], static_cast<std::size_t>(m_n), 0, m_stream);
       RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(m_saved[k].get(), m_state[k]->get(), static_cast<std::size_t>(m_n) * sizeof(float),
                                            cudaMemcpyDeviceToDevice, m_stream));
     }
@@ -396,7 +387,7 @@ private:
     // Offsets: inclusive scan of the counts (offset[b + 1] held bucket b's count).
     std::size_t bytes = 0;
     RAINFLOOD_CUDA_CHECK(cub::DeviceScan::InclusiveSum(nullptr, bytes, m_offset.get(), m_offset.get(), static_cast<int>(table + 2), m_stream));
-    grow(m_temp, bytes, 0, m_stream);
+    grow_keeping(m_temp, bytes, 0, m_stream);
     RAINFLOOD_CUDA_CHECK(cub::DeviceScan::InclusiveSum(m_temp.get(), bytes, m_offset.get(), m_offset.get(), static_cast<int>(table + 2), m_stream));
     // Stable sort of (key, index): ties keep the original order, as the CPU's counting sort does.
     int bits = 1;
@@ -404,7 +395,7 @@ private:
     bytes = 0;
     RAINFLOOD_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, bytes, m_key.get(), m_key_sorted.get(), m_index.get(), m_order.get(),
                                                          m_n, 0, bits, m_stream));
-    grow(m_temp, bytes, 0, m_stream);
+    grow_keeping(m_temp, bytes, 0, m_stream);
     RAINFLOOD_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(m_temp.get(), bytes, m_key.get(), m_key_sorted.get(), m_index.get(),
                                                          m_order.get(), m_n, 0, bits, m_stream));
     for (int k = 0; k < 6; ++k) {
@@ -476,7 +467,7 @@ private:
   void compact() {
     std::size_t bytes = 0;
     RAINFLOOD_CUDA_CHECK(cub::DeviceSelect::Flagged(nullptr, bytes, m_x.get(), m_keep.get(), m_scratch.get(), m_count.get(), m_n, m_stream));
-    grow(m_temp, bytes, 0, m_stream);
+    grow_keeping(m_temp, bytes, 0, m_stream);
     for (int k = 0; k < 6; ++k) {
       RAINFLOOD_CUDA_CHECK(cub::DeviceSelect::Flagged(m_temp.get(), bytes, m_state[k]->get(), m_keep.get(), m_scratch.get(), m_count.get(),
                                                       m_n, m_stream));

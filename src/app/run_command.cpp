@@ -196,14 +196,11 @@ void set_up_sph3d(RunSetup& setup, backends::Backend backend, std::unique_ptr<ra
   setup.engine = pipeline::make_sph3d_engine(std::move(coupling), std::move(carpet), terrain);
 }
 
-/// The shallow-water engine (run.engine = "shallow", the default): CPU solver (its CUDA backend is not
-/// built yet), memory check, inflows as mass.
+/// The shallow-water engine (run.engine = "shallow", the default): the solver on the chosen backend,
+/// memory check, inflows as mass.
 void set_up_shallow(RunSetup& setup, backends::Backend backend, std::unique_ptr<rain::RainModel> rain_model, double budget) {
   const scenario::Scenario& sc = setup.scenario;
   const terrain::Terrain& terrain = setup.dem->terrain;
-  if (backend == backends::Backend::Cuda)
-    throw BackendUnavailable("run.backend = \"cuda\": the shallow-water engine has no CUDA backend yet; expected run.backend = "
-                             "\"cpu\" or \"auto\", or run.engine = \"sph3d\" for the 3D engine on the GPU");
   shallow::ShallowConfig c;
   c.manning_n = sc.manning_n;
   c.cfl = sc.sw_cfl;
@@ -221,9 +218,7 @@ void set_up_shallow(RunSetup& setup, backends::Backend backend, std::unique_ptr<
                                   need.resolution_m * std::sqrt(need.bytes / budget)));
   setup.notes.push_back(fmt::format("up to {:.3g} particles (every cell wet at {:.3g} m): about {}", need.particles, need.resolution_m,
                                     human_bytes(need.bytes)));
-  setup.flow_backend = backend == backends::Backend::Auto ? "auto: cpu-openmp (the shallow-water engine's CUDA backend is not built yet)"
-                                                          : "cpu-openmp";
-  auto solver = shallow::make_cpu_solver(terrain, c);
+  auto solver = backends::make_shallow_solver(backend, terrain, c, setup.flow_backend);
   setup.engine = pipeline::make_shallow_engine(terrain, std::move(rain_model), std::move(solver), inflows_of(sc, terrain));
 }
 

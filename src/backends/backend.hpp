@@ -7,6 +7,7 @@
 #include "core/grid.hpp"
 #include "pipeline/hand_off.hpp"
 #include "rain/rain_model.hpp"
+#include "shallow/shallow_solver.hpp"
 #include "sph/solver.hpp"
 
 namespace rainflood::backends {
@@ -36,6 +37,10 @@ std::unique_ptr<rain::RainModel> make_rain_model(Backend backend, rain::RainSetu
 /// The SPH solver for `backend`, chosen as make_rain_model chooses (auto: the GPU when present).
 std::unique_ptr<sph::Solver> make_sph_solver(Backend backend, const terrain::Terrain& terrain, const sph::SphConfig& config,
                                              std::string& chosen);
+
+/// The shallow-water engine's solver for `backend`, chosen as make_sph_solver chooses.
+std::unique_ptr<shallow::Solver> make_shallow_solver(Backend backend, const terrain::Terrain& terrain,
+                                                     const shallow::ShallowConfig& config, std::string& chosen);
 
 /// The carpet for `backend`, chosen as make_sph_solver chooses.
 std::unique_ptr<carpet::Carpet> make_carpet(Backend backend, const terrain::Terrain& terrain, const carpet::CarpetConfig& config,

@@ -74,6 +74,19 @@ std::unique_ptr<sph::Solver> make_sph_solver(Backend backend, const terrain::Ter
   return solver;
 }
 
+std::unique_ptr<shallow::Solver> make_shallow_solver(Backend backend, const terrain::Terrain& terrain,
+                                                     const shallow::ShallowConfig& config, std::string& chosen) {
+  const GpuStatus gpu = gpu_status();
+  const bool on_gpu = runs_on_gpu(backend, gpu);
+  std::unique_ptr<shallow::Solver> solver;
+#if RAINFLOOD_HAS_CUDA
+  if (on_gpu) solver = cuda::make_cuda_shallow_solver(terrain, config);
+#endif
+  if (!solver) solver = shallow::make_cpu_solver(terrain, config);
+  chosen = chosen_text(backend, gpu, on_gpu, solver->backend_name(), false);  // the rain already said why
+  return solver;
+}
+
 std::unique_ptr<carpet::Carpet> make_carpet(Backend backend, const terrain::Terrain& terrain, const carpet::CarpetConfig& config,
                                             double particle_spacing) {
 #if RAINFLOOD_HAS_CUDA

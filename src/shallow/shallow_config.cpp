@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -25,6 +26,58 @@ void validate(const ShallowConfig& c) {
   check("shallow.friction_depth_min_m", c.friction_depth_min_m, 1e-7, 1.0, "m");
   check("shallow.split_area", c.split_area, 1.5, 100, "x resolution^2");
   check("shallow.merge_area", c.merge_area, 0.0, c.split_area / 8.0, "x resolution^2 (at most split_area / 8)");
+}
+
+namespace {
+/// sum over a square lattice of spacing 1 of W(r, h = eta): 1.010 at eta = 1.3 (Wendland C2).
+double square_lattice_sum(double eta) {
+  double sum = 0;
+  const int reach = static_cast<int>(std::ceil(2 * eta)) + 1;
+  for (int m = -reach; m <= reach; ++m)
+    for (int k = -reach; k <= reach; ++k) sum += physics::wendland2d(static_cast<float>(m * m + k * k), static_cast<float>(eta));
+  return sum;
+}
+}  // namespace
+
+SolverConstants solver_constants(const terrain::Terrain& t, const ShallowConfig& c) {
+  SolverConstants k;
+  physics::ShallowParams& p = k.params;
+  p.gravity = static_cast<float>(c.gravity_m_s2);
+  p.smoothing_ratio = static_cast<float>(c.smoothing_ratio);
+  p.viscosity_alpha = static_cast<float>(c.viscosity_alpha);
+  p.manning_n = static_cast<float>(c.manning_n);
+  p.friction_depth_min = static_cast<float>(c.friction_depth_min_m);
+  p.cell_dx = static_cast<float>(t.dx);
+  p.cell_dy = static_cast<float>(t.dy);
+  p.nx = t.nx();
+  p.ny = t.ny();
+  p.edges_open = c.edges_open;
+  p.nodata_open = c.nodata_open;
+  k.separating_share = static_cast<float>(c.viscosity_separating_share);
+  k.cell_area = static_cast<float>(t.dx * t.dy);
+  k.resolution = static_cast<float>(c.resolution_m > 0 ? c.resolution_m : std::sqrt(t.dx * t.dy));
+  p.h_min = 0.25f * k.resolution;
+  k.h_max = 2.0f * p.smoothing_ratio * k.resolution;
+  k.splat_h = 0.6f * std::max(p.cell_dx, p.cell_dy);
+  k.birth_volume = static_cast<physics::VolumeCount>(std::llround(c.birth_depth_m * t.dx * t.dy / physics::k_volume_unit_m3));
+  if (k.birth_volume == 0) k.birth_volume = 1;
+  k.width = p.cell_dx * static_cast<float>(p.nx);
+  k.height = p.cell_dy * static_cast<float>(p.ny);
+  k.lattice_norm = static_cast<float>(1.0 / square_lattice_sum(c.smoothing_ratio));
+  return k;
+}
+
+core::Grid<std::uint8_t> near_nodata_walls(const core::Grid<std::uint8_t>& valid, bool nodata_open, float h_max, float dx, float dy) {
+  core::Grid<std::uint8_t> near(valid.nx, valid.ny, 0);
+  if (nodata_open) return near;
+  const int reach = static_cast<int>(std::ceil(2.0f * h_max / std::min(dx, dy))) + 1;
+  for (int iy = 0; iy < valid.ny; ++iy)
+    for (int ix = 0; ix < valid.nx; ++ix) {
+      if (valid.at(ix, iy)) continue;
+      for (int oy = std::max(0, iy - reach); oy <= std::min(valid.ny - 1, iy + reach); ++oy)
+        for (int ox = std::max(0, ix - reach); ox <= std::min(valid.nx - 1, ix + reach); ++ox) near.at(ox, oy) = 1;
+    }
+  return near;
 }
 
 MemoryEstimate estimate_memory(int nx, int ny, double dx, double dy, double resolution_m) {

@@ -117,6 +117,22 @@ MemoryEstimate estimate_memory(int nx, int ny, double dx, double dy, double reso
 
 /// @throws ConfigError naming the shallow.* key of a value out of range
 void validate(const ShallowConfig& c);
+
+/// The constants both backends derive from the terrain and the configuration (lengths in m).
+struct SolverConstants {
+  physics::ShallowParams params{};
+  float separating_share = 0;  ///< of alpha, for pairs moving apart
+  float cell_area = 1;         ///< [m^2] of a DEM cell
+  float resolution = 1;        ///< the spacing the splitting and merging keep
+  float h_max = 1;             ///< the largest smoothing length
+  float splat_h = 1;           ///< the depth map's smallest smoothing length (0.6 of the larger cell side)
+  float width = 1, height = 1; ///< of the domain
+  float lattice_norm = 1;      ///< 1 / sum of W over the square lattice: a lattice has its depth exactly
+  physics::VolumeCount birth_volume = 1;  ///< the smallest particle a dry cell gives birth to [counts]
+};
+SolverConstants solver_constants(const terrain::Terrain& t, const ShallowConfig& c);
+/// 1 for every DEM cell within a kernel's reach (2 h_max) of a closed nodata cell; all 0 when nodata is open.
+core::Grid<std::uint8_t> near_nodata_walls(const core::Grid<std::uint8_t>& valid, bool nodata_open, float h_max, float dx, float dy);
 /// Bytes per particle of the CPU backend (arrays, sort buffers, neighbour grid share).
 double cpu_bytes_per_particle();
 std::unique_ptr<Solver> make_cpu_solver(const terrain::Terrain& terrain, const ShallowConfig& config);

@@ -15,5 +15,11 @@ if(RAINFLOOD_HAS_VIEWER)
 endif()
 
 add_executable(shallow_bench shallow_bench.cpp ${PROJECT_SOURCE_DIR}/tests/shallow/shallow_scenes.cpp ${PROJECT_SOURCE_DIR}/tests/sph/sph_scenes.cpp)
-target_include_directories(shallow_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
-target_link_libraries(shallow_bench PRIVATE rainflood_core rainflood_warnings)
+target_include_directories(shallow_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR})
+target_link_libraries(shallow_bench PRIVATE rainflood_backends rainflood_warnings)
+
+# The peers' storm on an ESRI ASCII DEM with the shallow-water engine, on either backend (the GPU
+# machine's driver: it has no GDAL).
+add_executable(shallow_dem_run shallow_dem_run.cpp ${PROJECT_SOURCE_DIR}/tests/validation/esri_ascii.cpp)
+target_include_directories(shallow_dem_run PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(shallow_dem_run PRIVATE rainflood_backends rainflood_warnings)

@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# On the GPU machine (no GDAL): the shallow-water engine's CUDA backend (issue 18) built, tested and
+# measured in one call. Each stage writes its log to $OUT as it ends, so a call cut short still brings
+# back what it finished.
+#
+# Usage: bash scripts/device_shallow.sh
+# Env: STAGES (default "tests sanitizers bench parity kettle dems big"), SHALLOW_INPUTS (the ESRI ASCII
+#      DEMs, default gpu_inputs/: made on a machine with GDAL by `gdal_translate -of AAIGrid`, the Eno
+#      DEM warped to UTM 17N at 10 m first), DEVICE_BUILD_DIR, BIG_N (cells per side of the generated
+#      domain, default 4096), BIG_HOURS (its simulated hours, default 0.25), STAGE_TIMEOUT (s, default 400),
+#      RAIN_DT (the rain step of the DEM runs [s], default 1; `rainflood run`'s default is 0.1).
+set -uo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+out=${OUT:-$root/device_out}
+mkdir -p "$out"
+build=${DEVICE_BUILD_DIR:-$root/build-device}
+inputs=${SHALLOW_INPUTS:-$root/gpu_inputs}
+stages=${STAGES:-"tests sanitizers bench parity kettle dems big"}
+limit=${STAGE_TIMEOUT:-400}
+rain_dt=${RAIN_DT:-1}
+nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.sm,clocks.max.sm --format=csv | tee "$out/gpu.txt"
+git -C "$root" rev-parse --short HEAD 2>/dev/null | tee "$out/commit.txt"
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DRAINFLOOD_WITH_GIS=OFF -DRAINFLOOD_WITH_CUDA=ON \
+      -DRAINFLOOD_WARNINGS_AS_ERRORS=ON > "$out/configure.log" 2>&1 || { tail -40 "$out/configure.log"; exit 1; }
+cmake --build "$build" -j "$(nproc)" --target shallow_gpu_tests shallow_bench shallow_dem_run > "$out/build.log" 2>&1 \
+  || { grep -E "error|Error" -A3 "$out/build.log" | head -60; exit 1; }
+echo "== build ok"
+run_dem=("$build/tests/bench/shallow_dem_run" --rain-dt-s "$rain_dt")
+
+# Device memory in use [MiB], sampled every 200 ms while a command runs; prints the peak.
+with_memory() {
+  local log=$1; shift
+  nvidia-smi --query-gpu=memory.used --format=csv,noheader,nounits -lms 200 > "$log.mem" 2>/dev/null &
+  local sampler=$!
+  timeout "$limit" "$@" > "$log" 2>&1
+  local rc=$?
+  kill "$sampler" 2>/dev/null; wait "$sampler" 2>/dev/null
+  echo "rc=$rc peak device memory $(sort -n "$log.mem" | tail -1) MiB" | tee -a "$log"
+  tail -3 "$log"
+}
+
+for stage in $stages; do
+  case $stage in
+    tests)
+      timeout "$limit" "$build/tests/shallow_gpu_tests" > "$out/shallow_gpu_tests.log" 2>&1
+      echo "== shallow_gpu_tests rc=$?"; grep -E "^\[  (PASSED|FAILED|SKIPPED) |^(first step|lake|Ritter|rain|Thacker|split)" "$out/shallow_gpu_tests.log" ;;
+    sanitizers)
+      compute-sanitizer --tool memcheck "$build/tests/shallow_gpu_tests" --gtest_filter='*FirstStep*:*Splitting*:*RainOnASlope*' \
+        > "$out/memcheck_shallow.log" 2>&1
+      echo "== memcheck rc=$? $(grep -E 'ERROR SUMMARY' "$out/memcheck_shallow.log")"
+      compute-sanitizer --tool racecheck "$build/tests/shallow_gpu_tests" --gtest_filter='*FirstStep*:*Splitting*' \
+        > "$out/racecheck_shallow.log" 2>&1
+      echo "== racecheck rc=$? $(grep -E 'RACECHECK SUMMARY|ERROR SUMMARY' "$out/racecheck_shallow.log")" ;;
+    bench)
+      timeout "$limit" "$build/tests/bench/shallow_bench" --gpu --seconds 2 > "$out/shallow_bench_gpu.log" 2>&1
+      echo "== shallow_bench --gpu rc=$?"; cat "$out/shallow_bench_gpu.log" ;;
+    parity)
+      # The kettle's first 20 minutes on both backends: volumes and the depth maps compared on the host.
+      for b in cuda cpu; do
+        with_memory "$out/kettle_20min_$b.log" "${run_dem[@]}" "$inputs/minnesota_kettle_lidar_1m.asc" --backend $b --end-hours 0.3333 \
+          --every-s 300 --out "$out/kettle_20min_$b.asc"
+      done ;;
+    kettle)
+      with_memory "$out/kettle_cuda.log" "${run_dem[@]}" "$inputs/minnesota_kettle_lidar_1m.asc" --backend cuda --every-s 900 \
+        --out "$out/kettle_cuda.asc" ;;
+    dems)
+      for f in "$inputs"/*.asc; do
+        name=$(basename "$f" .asc)
+        [[ $name == minnesota_kettle_lidar_1m ]] && continue
+        with_memory "$out/${name}_cuda.log" "${run_dem[@]}" "$f" --backend cuda --every-s 1800 --out "$out/${name}_cuda.asc"
+      done ;;
+    big)
+      with_memory "$out/generated_${BIG_N:-4096}_cuda.log" "${run_dem[@]}" --generate "${BIG_N:-4096}" --backend cuda \
+        --end-hours "${BIG_HOURS:-0.25}" --every-s 60 ;;
+    *) echo "unknown stage $stage" ;;
+  esac
+done

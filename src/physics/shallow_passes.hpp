@@ -1,0 +1,452 @@
+#pragma once
+// The shallow-water engine's per-particle passes, written once for the CPU (OpenMP) backend
+// (shallow/cpu_shallow_solver.cpp) and the CUDA backend (kernels/shallow_cuda_solver.cu): the depth by
+// summation with a variable h, the pair forces, the kick and drift, the merge's partner search, the
+// footprint and the depth map's splat. Each function writes only the particle (or DEM cell) it is
+// called for and reads the neighbours in the sorted order, so a pass gives the same numbers in any
+// order of calls, on any thread count and on either backend.
+//
+// Units: positions and lengths [m] in the local frame (x east of the west edge, y south of the north
+// edge), velocities [m/s], accelerations [m/s^2], depths [m], volumes in counts of k_volume_unit_m3.
+#include <cmath>
+#include <cstdint>
+
+#include "physics/hd.hpp"
+#include "physics/shallow_particle.hpp"
+#include "physics/sph_particle.hpp"
+#include "physics/volume_units.hpp"
+
+namespace rainflood::physics {
+
+inline constexpr float k_volume_unit_f = static_cast<float>(k_volume_unit_m3);
+inline constexpr std::uint32_t k_no_shallow_particle = 0xffffffffu;
+
+RAINFLOOD_HD inline float fmax3(float a, float b, float c) { return fmaxf(a, fmaxf(b, c)); }
+RAINFLOOD_HD inline int clamp_int(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
+RAINFLOOD_HD inline int max_int(int a, int b) { return a > b ? a : b; }
+RAINFLOOD_HD inline int min_int(int a, int b) { return a < b ? a : b; }
+
+
+/// The DEM the particles move over: bed, data mask, Manning's n, and what its edges and nodata are.
+struct ShallowTerrainView {
+  const float* bed;                      ///< [m] cell-centre elevations, nodata filled, nx * ny row-major
+  const std::uint8_t* valid;             ///< 1 = data
+  const std::uint8_t* near_nodata_wall;  ///< 1 = within a kernel's reach of a closed nodata cell
+  const float* manning;                  ///< [s/m^(1/3)] per cell, or nullptr: ShallowParams::manning_n
+  int nx, ny;
+  float dx, dy;  ///< [m]
+  bool edges_open, nodata_open;
+
+  RAINFLOOD_HD bool inside(int ix, int iy) const { return ix >= 0 && iy >= 0 && ix < nx && iy < ny; }
+  RAINFLOOD_HD bool is_wall(int ix, int iy) const {
+    if (!inside(ix, iy)) return !edges_open;
+    return !valid[iy * nx + ix] && !nodata_open;
+  }
+  RAINFLOOD_HD bool is_outflow(int ix, int iy) const {
+    if (!inside(ix, iy)) return edges_open;
+    return !valid[iy * nx + ix] && nodata_open;
+  }
+  /// Neither a wall nor an outflow: a particle may sit there.
+  RAINFLOOD_HD bool is_free(float x, float y) const {
+    const int cx = static_cast<int>(floorf(x / dx)), cy = static_cast<int>(floorf(y / dy));
+    return !is_wall(cx, cy) && !is_outflow(cx, cy);
+  }
+  /// The DEM cell of a point, clamped into the grid.
+  RAINFLOOD_HD std::int64_t cell_of(float x, float y) const {
+    const int ix = clamp_int(static_cast<int>(floorf(x / dx)), 0, nx - 1);
+    const int iy = clamp_int(static_cast<int>(floorf(y / dy)), 0, ny - 1);
+    return static_cast<std::int64_t>(iy) * nx + ix;
+  }
+  RAINFLOOD_HD BedView bed_view() const { return BedView{bed, valid, nullptr, nx, ny, dx, dy}; }
+  RAINFLOOD_HD float bed_at(float x, float y) const {
+    float gx = 0, gy = 0;
+    return bed_height(bed_view(), x, y, gx, gy);
+  }
+  /// Calls f(ix, iy, xc, yc) for every DEM cell (inside the grid or not) whose centre lies in the box of
+  /// half-width `radius` around (x, y).
+  template <class F>
+  RAINFLOOD_HD void for_cells_near(float x, float y, float radius, const F& f) const {
+    const int ix0 = static_cast<int>(floorf((x - radius) / dx - 0.5f)) + 1;
+    const int ix1 = static_cast<int>(floorf((x + radius) / dx - 0.5f));
+    const int iy0 = static_cast<int>(floorf((y - radius) / dy - 0.5f)) + 1;
+    const int iy1 = static_cast<int>(floorf((y + radius) / dy - 0.5f));
+    for (int iy = iy0; iy <= iy1; ++iy)
+      for (int ix = ix0; ix <= ix1; ++ix)
+        f(ix, iy, (static_cast<float>(ix) + 0.5f) * dx, (static_cast<float>(iy) + 0.5f) * dy);
+  }
+};
+
+/// The particles, structure of arrays, in the sorted order of the neighbour grid.
+struct ShallowParticlesView {
+  float *x, *y, *u, *v, *d, *h;
+  float *area;  ///< V / d [m^2]
+  float *ax, *ay;
+  VolumeCount* volume;
+  std::int64_t n;
+  RAINFLOOD_HD float volume_m3(std::int64_t j) const { return static_cast<float>(volume[j]) * k_volume_unit_f; }
+};
+
+/// The neighbour grid: square cells of `size` over the domain, particles sorted by cell, the particles
+/// of cell c at [start[c], start[c + 1]).
+struct ShallowNeighbours {
+  const std::uint32_t* start;  ///< nbx * nby + 1 offsets
+  const float* cell_h;         ///< the largest h per cell [m] (the force pass's pruning), or nullptr
+  float size;                  ///< [m]
+  int nbx, nby;
+  float width, height;  ///< of the domain [m]
+
+  RAINFLOOD_HD std::uint32_t cell_of(float x, float y) const {
+    const int cx = clamp_int(static_cast<int>(floorf(x / size)), 0, nbx - 1);
+    const int cy = clamp_int(static_cast<int>(floorf(y / size)), 0, nby - 1);
+    return static_cast<std::uint32_t>(cy * nbx + cx);
+  }
+  /// Calls f(c, cx, cy) for every cell within the box of half-width `radius` around (x, y), row by row.
+  template <class F>
+  RAINFLOOD_HD void for_cells_within(float x, float y, float radius, const F& f) const {
+    const int cx0 = max_int(0, static_cast<int>(floorf((x - radius) / size)));
+    const int cx1 = min_int(nbx - 1, static_cast<int>(floorf((x + radius) / size)));
+    const int cy0 = max_int(0, static_cast<int>(floorf((y - radius) / size)));
+    const int cy1 = min_int(nby - 1, static_cast<int>(floorf((y + radius) / size)));
+    RAINFLOOD_NO_UNROLL
+    for (int cy = cy0; cy <= cy1; ++cy)
+      for (int cx = cx0; cx <= cx1; ++cx) f(static_cast<std::int64_t>(cy) * nbx + cx, cx, cy);
+  }
+  /// Calls f(j) for every particle in the cells within `radius` of (x, y), in sorted order.
+  template <class F>
+  RAINFLOOD_HD void for_near(float x, float y, float radius, const F& f) const {
+    for_cells_within(x, y, radius, [&](std::int64_t c, int, int) {
+      for (std::uint32_t j = start[c]; j < start[c + 1]; ++j) f(j);
+    });
+  }
+  /// Calls f(j) for every particle in the cells within `radius` of (x, y) whose box lies closer to
+  /// (x, y) than reach_of(c) [m], in sorted order.
+  template <class Reach, class F>
+  RAINFLOOD_HD void for_reaching(float x, float y, float radius, const Reach& reach_of, const F& f) const {
+    for_cells_within(x, y, radius, [&](std::int64_t c, int cx, int cy) {
+      if (start[c] == start[c + 1]) return;
+      const float bx = fmax3(0.0f, static_cast<float>(cx) * size - x, x - static_cast<float>(cx + 1) * size);
+      const float by = fmax3(0.0f, static_cast<float>(cy) * size - y, y - static_cast<float>(cy + 1) * size);
+      const float reach = reach_of(c);
+      if (bx * bx + by * by >= reach * reach) return;
+      for (std::uint32_t j = start[c]; j < start[c + 1]; ++j) f(j);
+    });
+  }
+};
+
+/// Which closed domain edges lie within reach of a point: their mirror images take part in its sums.
+struct ShallowMirrors {
+  bool x0 = false, x1 = false, y0 = false, y1 = false;
+  RAINFLOOD_HD bool in_x() const { return x0 || x1; }
+  RAINFLOOD_HD bool in_y() const { return y0 || y1; }
+  RAINFLOOD_HD bool any() const { return in_x() || in_y(); }
+  RAINFLOOD_HD float x(float px, float width) const { return x0 ? -px : 2.0f * width - px; }
+  RAINFLOOD_HD float y(float py, float height) const { return y0 ? -py : 2.0f * height - py; }
+};
+RAINFLOOD_HD inline ShallowMirrors mirrors_for(const ShallowTerrainView& t, const ShallowNeighbours& nb, float x, float y, float reach) {
+  ShallowMirrors m;
+  if (t.edges_open) return m;
+  m.x0 = x < reach;
+  m.x1 = !m.x0 && x > nb.width - reach;
+  m.y0 = y < reach;
+  m.y1 = !m.y0 && y > nb.height - reach;
+  return m;
+}
+
+/// The constants of the passes beyond ShallowParams.
+struct ShallowPassParams {
+  float lattice_norm;        ///< 1 / sum of W over the square lattice at this smoothing ratio
+  float separating_share;    ///< of alpha, for pairs moving apart
+  float h_hi;                ///< the largest h the neighbour grid searches [m] (its cell size)
+  float h_top;               ///< the largest h of the depth pass [m] (the force pass's reach)
+};
+
+/// The share of the kernel W(., h) around (x, y) that lies in closed nodata cells, by a 3 x 3
+/// quadrature per cell; at most 0.75, so that a depth renormalised by it stays bounded.
+RAINFLOOD_HD inline float nodata_wall_share(const ShallowTerrainView& t, float x, float y, float h) {
+  if (!t.near_nodata_wall[t.cell_of(x, y)]) return 0.0f;
+  float share = 0;
+  const float qx = t.dx / 3.0f, qy = t.dy / 3.0f;
+  t.for_cells_near(x, y, 2.0f * h + t.dx + t.dy, [&](int ix, int iy, float xc, float yc) {
+    if (!t.inside(ix, iy) || t.valid[iy * t.nx + ix] || t.nodata_open) return;
+    for (int sy = -1; sy <= 1; ++sy)
+      for (int sx = -1; sx <= 1; ++sx) {
+        const float rx = xc + static_cast<float>(sx) * qx - x, ry = yc + static_cast<float>(sy) * qy - y;
+        share += qx * qy * wendland2d(rx * rx + ry * ry, h);
+      }
+  });
+  return fminf(share, 0.75f);
+}
+
+/// sum_j V_j W(x_i - x_j, h) [m] with the mirror images across closed domain edges (and corners),
+/// renormalised by the kernel's share in nodata walls and by the lattice sum.
+RAINFLOOD_HD inline float shallow_depth_sum(const ShallowParticlesView& p, const ShallowNeighbours& nb, const ShallowTerrainView& t,
+                                            float lattice_norm, float xi, float yi, float h) {
+  const float reach = 2.0f * h;
+  const ShallowMirrors mirror = mirrors_for(t, nb, xi, yi, reach);
+  float sum = 0;
+  nb.for_near(xi, yi, reach, [&](std::uint32_t j) {
+    const float xj = p.x[j], yj = p.y[j];
+    const float vj = p.volume_m3(j);
+    auto add = [&](float px, float py) {
+      const float rx = px - xi, ry = py - yi;
+      sum += vj * wendland2d(rx * rx + ry * ry, h);
+    };
+    add(xj, yj);
+    if (!mirror.any()) return;
+    const float mx = mirror.x(xj, nb.width), my = mirror.y(yj, nb.height);
+    if (mirror.in_x()) add(mx, yj);
+    if (mirror.in_y()) add(xj, my);
+    if (mirror.in_x() && mirror.in_y()) add(mx, my);
+  });
+  return sum / (1.0f - nodata_wall_share(t, xi, yi, h)) * lattice_norm;
+}
+
+/// Depth and smoothing length of particle i together, by fixed-point iteration from its last h
+/// (Vacondio, Rogers & Stansby 2012; 2 to 3 sums to 1e-3). Writes d, h and area of i.
+RAINFLOOD_HD inline void shallow_depth(const ShallowParticlesView& p, const ShallowNeighbours& nb, const ShallowTerrainView& t,
+                                       const ShallowParams& prm, const ShallowPassParams& pp, std::int64_t i) {
+  const float xi = p.x[i], yi = p.y[i];
+  const float vi = p.volume_m3(i);
+  float h = fminf(fmaxf(p.h[i], prm.h_min), pp.h_hi);
+  float d = shallow_depth_sum(p, nb, t, pp.lattice_norm, xi, yi, h);
+  for (int it = 0; it < 2; ++it) {
+    const float h_new = smoothing_length_for(vi, d, prm.smoothing_ratio, prm.h_min, pp.h_hi);
+    if (fabsf(h_new - h) <= 1e-3f * h) break;
+    h = h_new;
+    d = shallow_depth_sum(p, nb, t, pp.lattice_norm, xi, yi, h);
+  }
+  p.d[i] = d;
+  p.h[i] = h;
+  p.area[i] = vi / d;
+}
+
+/// The acceleration of particle i: the variational pressure pairs, Monaghan's viscosity (both with the
+/// mirror images across closed edges, their velocity reflected) and the raster's bed slope. Pairs
+/// interact within 2 max(h_i, h_j); the neighbour cells farther than 2 max(h_i, their largest h) are
+/// skipped. Writes ax, ay of i.
+RAINFLOOD_HD inline void shallow_force(const ShallowParticlesView& p, const ShallowNeighbours& nb, const ShallowTerrainView& t,
+                                       const ShallowParams& prm, const ShallowPassParams& pp, std::int64_t i) {
+  const float g = prm.gravity, alpha = prm.viscosity_alpha, separating = pp.separating_share;
+  const float xi = p.x[i], yi = p.y[i], ui = p.u[i], vi = p.v[i];
+  const float hi = p.h[i], di = p.d[i];
+  float ax = 0, ay = 0;
+  const float reach = 2.0f * fmaxf(hi, pp.h_top);
+  auto neighbour = [&](float xj, float yj, float uj, float vj, std::uint32_t j) {
+    const float rx = xj - xi, ry = yj - yi;
+    const float r2 = rx * rx + ry * ry;
+    if (r2 <= 0.0f) return;
+    const float vol = p.volume_m3(j);
+    const float hj = p.h[j];
+    const float hij = 0.5f * (hi + hj);
+    float f = shallow_pressure_pair(g, vol, r2, hi, hj);
+    const float pi = artificial_viscosity(alpha, g, rx, ry, r2, uj - ui, vj - vi, di, p.d[j], hij, separating);
+    if (pi != 0.0f) f += vol * pi * wendland2d_grad_factor(r2, hij);
+    ax -= f * rx;
+    ay -= f * ry;
+  };
+  const ShallowMirrors mirror = mirrors_for(t, nb, xi, yi, reach);
+  nb.for_reaching(xi, yi, reach, [&](std::int64_t c) { return 2.0f * fmaxf(hi, nb.cell_h[c]); }, [&](std::uint32_t j) {
+    const float xj = p.x[j], yj = p.y[j], uj = p.u[j], vj = p.v[j];
+    if (j != static_cast<std::uint32_t>(i)) neighbour(xj, yj, uj, vj, j);
+    if (!mirror.any()) return;
+    const float mx = mirror.x(xj, nb.width), my = mirror.y(yj, nb.height);
+    if (mirror.in_x()) neighbour(mx, yj, -uj, vj, j);
+    if (mirror.in_y()) neighbour(xj, my, uj, -vj, j);
+    if (mirror.in_x() && mirror.in_y()) neighbour(mx, my, -uj, -vj, j);
+  });
+  float gx = 0, gy = 0;
+  (void)bed_height(t.bed_view(), xi, yi, gx, gy);
+  p.ax[i] = ax - g * gx;
+  p.ay[i] = ay - g * gy;
+}
+
+/// What the kick and drift did to a particle.
+struct ShallowMove {
+  bool leaving;  ///< it crossed into an open edge or open nodata: its volume is outflow
+  bool finite;   ///< its velocity and position are finite
+};
+
+/// Kick, point-implicit Manning friction and drift of particle i over dt [s]; a particle that would
+/// enter a wall has that part of its move undone.
+RAINFLOOD_HD inline ShallowMove shallow_kick_drift(const ShallowParticlesView& p, const ShallowTerrainView& t, const ShallowParams& prm,
+                                                   float dt, std::int64_t i) {
+  float u = p.u[i] + dt * p.ax[i];
+  float v = p.v[i] + dt * p.ay[i];
+  const float x0 = p.x[i], y0 = p.y[i];
+  const float n = t.manning ? t.manning[t.cell_of(x0, y0)] : prm.manning_n;
+  manning_friction(u, v, dt, prm.gravity, n, p.d[i], prm.friction_depth_min);
+  float x = x0 + dt * u, y = y0 + dt * v;
+  const int cx = static_cast<int>(floorf(x / t.dx)), cy = static_cast<int>(floorf(y / t.dy));
+  ShallowMove m{false, true};
+  if (t.is_outflow(cx, cy)) {
+    m.leaving = true;
+  } else {
+    reflect_at_walls(x0, y0, x, y, u, v, t.dx, t.dy, [&t](int wx, int wy) { return t.is_wall(wx, wy) || t.is_outflow(wx, wy); });
+  }
+  m.finite = is_finite(u) && is_finite(v) && is_finite(x) && is_finite(y);
+  p.u[i] = u;
+  p.v[i] = v;
+  p.x[i] = x;
+  p.y[i] = y;
+  return m;
+}
+
+/// The nearest particle to i within max(h_i, resolution) that is not `gone` (the lower index on a tie),
+/// or k_no_shallow_particle: the partner a crowded particle merges with.
+RAINFLOOD_HD inline std::uint32_t shallow_merge_partner(const ShallowParticlesView& p, const ShallowNeighbours& nb, const std::uint8_t* gone,
+                                                        float resolution, std::int64_t i) {
+  const float xi = p.x[i], yi = p.y[i];
+  const float reach = fmaxf(p.h[i], resolution);
+  std::uint32_t best = k_no_shallow_particle;
+  float best_r2 = reach * reach;
+  nb.for_near(xi, yi, reach, [&](std::uint32_t j) {
+    if (static_cast<std::int64_t>(j) == i || static_cast<std::int64_t>(j) >= p.n || gone[j]) return;
+    const float rx = p.x[j] - xi, ry = p.y[j] - yi;
+    const float r2 = rx * rx + ry * ry;
+    if (r2 < best_r2 || (r2 == best_r2 && j < best)) {
+      best_r2 = r2;
+      best = j;
+    }
+  });
+  return best;
+}
+
+/// Whether particle j's water may be drawn on DEM cell (ix, iy): a valid cell whose bed lies below
+/// the particle's surface eta_j [m].
+RAINFLOOD_HD inline bool shallow_splat_target(const ShallowTerrainView& t, float eta_j, int ix, int iy) {
+  if (!t.inside(ix, iy)) return false;
+  const std::int64_t c = static_cast<std::int64_t>(iy) * t.nx + ix;
+  return t.valid[c] && t.bed[c] < eta_j;
+}
+
+/// Calls f(c, r2) for every DEM cell c under particle i's footprint: the disc of its area V / d around
+/// it, where the bed lies below its surface eta_i; r2 [m^2] is the squared distance to the cell's centre.
+template <class F>
+RAINFLOOD_HD inline void for_footprint_cells(const ShallowParticlesView& p, const ShallowTerrainView& t, float eta_i, std::int64_t i, const F& f) {
+  const float area = p.d[i] > 0 ? p.volume_m3(i) / p.d[i] : 0.0f;
+  const float r = sqrtf(area / 3.14159265f);
+  const float xi = p.x[i], yi = p.y[i];
+  t.for_cells_near(xi, yi, r, [&](int ix, int iy, float xc, float yc) {
+    if (!shallow_splat_target(t, eta_i, ix, iy)) return;
+    const float r2 = (xc - xi) * (xc - xi) + (yc - yi) * (yc - yi);
+    if (r2 <= r * r) f(static_cast<std::int64_t>(iy) * t.nx + ix, r2);
+  });
+}
+
+/// The depth map's splat of particle i: 1 / (sum of its kernel over the DEM cells it may wet), or 0
+/// when its kernel meets no such cell centre (its volume then stays in its own cell). splat_h [m] is
+/// the particle's splat smoothing length, max(h_i, the DEM cell's reach).
+RAINFLOOD_HD inline float shallow_splat_norm(const ShallowParticlesView& p, const ShallowTerrainView& t, float eta_i, float splat_h, std::int64_t i) {
+  float s = 0;
+  t.for_cells_near(p.x[i], p.y[i], 2.0f * splat_h, [&](int ix, int iy, float xc, float yc) {
+    if (!shallow_splat_target(t, eta_i, ix, iy)) return;
+    const float rx = xc - p.x[i], ry = yc - p.y[i];
+    s += wendland2d(rx * rx + ry * ry, splat_h);
+  });
+  return s > 0 ? 1.0f / s : 0.0f;
+}
+
+/// The water [m^3] and its |u|-weighted sum [m^4/s] the particles put on DEM cell c by the splat: a
+/// gather over the neighbour cells whose particles can reach it (bin_reach [m] per neighbour cell,
+/// reach_top [m] their largest), in sorted order.
+RAINFLOOD_HD inline void shallow_splat_cell(const ShallowParticlesView& p, const ShallowNeighbours& nb, const ShallowTerrainView& t,
+                                            const float* eta, const float* norm, const float* bin_reach, float splat_h_min, float reach_top,
+                                            std::int64_t c, double& vol, double& mom) {
+  const int ix = static_cast<int>(c % t.nx), iy = static_cast<int>(c / t.nx);
+  const float xc = (static_cast<float>(ix) + 0.5f) * t.dx, yc = (static_cast<float>(iy) + 0.5f) * t.dy;
+  vol = 0;
+  mom = 0;
+  nb.for_reaching(xc, yc, reach_top, [&](std::int64_t b) { return bin_reach[b]; }, [&](std::uint32_t j) {
+    double w = 0;
+    if (norm[j] > 0) {
+      if (!shallow_splat_target(t, eta[j], ix, iy)) return;
+      const float rx = p.x[j] - xc, ry = p.y[j] - yc, h = fmaxf(p.h[j], splat_h_min);
+      w = static_cast<double>(wendland2d(rx * rx + ry * ry, h)) * norm[j];
+    } else if (t.cell_of(p.x[j], p.y[j]) == c) {
+      w = 1.0;
+    }
+    w *= static_cast<double>(p.volume[j]) * k_volume_unit_m3;
+    vol += w;
+    mom += w * sqrt(static_cast<double>(p.u[j]) * p.u[j] + static_cast<double>(p.v[j]) * p.v[j]);
+  });
+}
+
+/// The most one particle may hold: half the 64-bit count (9.2e6 m3), so that a merge or a rain share
+/// can never wrap around.
+inline constexpr VolumeCount k_particle_volume_cap = VolumeCount{1} << 63;
+
+/// Merges particle j into particle i if the pair stays under the volume cap and its volume-weighted
+/// position is a free cell: volume exact, momentum kept, h the larger. Returns whether it did.
+RAINFLOOD_HD inline bool shallow_merge_into(const ShallowParticlesView& p, const ShallowTerrainView& t, std::int64_t i, std::int64_t j) {
+  if (p.volume[i] > k_particle_volume_cap - p.volume[j]) return false;
+  const double vi = static_cast<double>(p.volume[i]), vj = static_cast<double>(p.volume[j]), v = vi + vj;
+  const auto x = static_cast<float>((vi * p.x[i] + vj * p.x[j]) / v);
+  const auto y = static_cast<float>((vi * p.y[i] + vj * p.y[j]) / v);
+  if (!t.is_free(x, y)) return false;
+  p.x[i] = x;
+  p.y[i] = y;
+  p.u[i] = static_cast<float>((vi * p.u[i] + vj * p.u[j]) / v);
+  p.v[i] = static_cast<float>((vi * p.v[i] + vj * p.v[j]) / v);
+  p.d[i] = static_cast<float>((vi * p.d[i] + vj * p.d[j]) / v);
+  p.h[i] = fmaxf(p.h[i], p.h[j]);
+  p.volume[i] += p.volume[j];
+  p.area[i] = static_cast<float>(v * k_volume_unit_f) / p.d[i];
+  return true;
+}
+
+/// cos and sin of k * 60 degrees as single-precision math gives them: the hexagon of the split.
+RAINFLOOD_HD inline void split_direction(int k, float& c, float& s) {
+  switch (k) {
+    case 0: c = 1.0f; s = 0.0f; break;
+    case 1: c = 0x1.fffffep-2f; s = 0x1.bb67bp-1f; break;
+    case 2: c = -0x1.000002p-1f; s = 0x1.bb67aep-1f; break;
+    case 3: c = -1.0f; s = -0x1.777a5cp-24f; break;
+    case 4: c = -0x1.fffffap-2f; s = -0x1.bb67bp-1f; break;
+    default: c = 0x1.fffffap-2f; s = -0x1.bb67bp-1f; break;
+  }
+}
+
+/// Whether particle i splits: spread over more than a_max [m^2], holding at least min_volume counts,
+/// with the six children's places (a hexagon of radius k_split_radius h) in free cells.
+RAINFLOOD_HD inline bool shallow_wants_split(const ShallowParticlesView& p, const ShallowTerrainView& t, float a_max, VolumeCount min_volume,
+                                             std::int64_t i) {
+  if (!(p.area[i] > a_max) || p.volume[i] < min_volume) return false;
+  const float radius = k_split_radius * p.h[i];
+  for (int k = 0; k < 6; ++k) {
+    float c = 0, s = 0;
+    split_direction(k, c, s);
+    if (!t.is_free(p.x[i] + radius * c, p.y[i] + radius * s)) return false;
+  }
+  return true;
+}
+
+/// Vacondio et al. (2012)'s hexagonal split of particle i: six children at indices first .. first + 5
+/// (arrays already that long), i the centre child. Volumes add up exactly; every child keeps the
+/// velocity, the depth and the acceleration of the parent.
+RAINFLOOD_HD inline void shallow_split(const ShallowParticlesView& p, std::int64_t i, std::int64_t first) {
+  const float radius = k_split_radius * p.h[i];
+  const VolumeCount total = p.volume[i];
+  const auto side = static_cast<VolumeCount>(static_cast<double>(total) * (1.0 - k_split_centre_share) / 6.0);
+  const float h = k_split_h_ratio * p.h[i];
+  const float area = p.area[i] / 7.0f;
+  for (int k = 0; k < 6; ++k) {
+    float c = 0, s = 0;
+    split_direction(k, c, s);
+    const std::int64_t o = first + k;
+    p.x[o] = p.x[i] + radius * c;
+    p.y[o] = p.y[i] + radius * s;
+    p.u[o] = p.u[i];
+    p.v[o] = p.v[i];
+    p.d[o] = p.d[i];
+    p.h[o] = h;
+    p.area[o] = area;
+    p.ax[o] = p.ax[i];
+    p.ay[o] = p.ay[i];
+    p.volume[o] = side;
+  }
+  p.volume[i] = total - 6 * side;
+  p.h[i] = h;
+  p.area[i] = area;
+}
+
+}  // namespace rainflood::physics
