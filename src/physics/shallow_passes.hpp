@@ -21,7 +21,10 @@ namespace rainflood::physics {
 inline constexpr float k_volume_unit_f = static_cast<float>(k_volume_unit_m3);
 inline constexpr std::uint32_t k_no_shallow_particle = 0xffffffffu;
 
-RAINFLOOD_HD inline float fmax3(float a, float b, float c) { return fmaxf(a, fmaxf(b, c)); }
+/// std::max and std::min of floats, on either side (fmaxf is a library call on the host).
+RAINFLOOD_HD inline float max_f(float a, float b) { return a < b ? b : a; }
+RAINFLOOD_HD inline float min_f(float a, float b) { return b < a ? b : a; }
+RAINFLOOD_HD inline float fmax3(float a, float b, float c) { return max_f(a, max_f(b, c)); }
 RAINFLOOD_HD inline int clamp_int(int v, int lo, int hi) { return v < lo ? lo : (v > hi ? hi : v); }
 RAINFLOOD_HD inline int max_int(int a, int b) { return a > b ? a : b; }
 RAINFLOOD_HD inline int min_int(int a, int b) { return a < b ? a : b; }
@@ -174,7 +177,7 @@ RAINFLOOD_HD inline float nodata_wall_share(const ShallowTerrainView& t, float x
         share += qx * qy * wendland2d(rx * rx + ry * ry, h);
       }
   });
-  return fminf(share, 0.75f);
+  return min_f(share, 0.75f);
 }
 
 /// sum_j V_j W(x_i - x_j, h) [m] with the mirror images across closed domain edges (and corners),
@@ -207,7 +210,7 @@ RAINFLOOD_HD inline void shallow_depth(const ShallowParticlesView& p, const Shal
                                        const ShallowParams& prm, const ShallowPassParams& pp, std::int64_t i) {
   const float xi = p.x[i], yi = p.y[i];
   const float vi = p.volume_m3(i);
-  float h = fminf(fmaxf(p.h[i], prm.h_min), pp.h_hi);
+  float h = min_f(max_f(p.h[i], prm.h_min), pp.h_hi);
   float d = shallow_depth_sum(p, nb, t, pp.lattice_norm, xi, yi, h);
   for (int it = 0; it < 2; ++it) {
     const float h_new = smoothing_length_for(vi, d, prm.smoothing_ratio, prm.h_min, pp.h_hi);
@@ -230,7 +233,7 @@ RAINFLOOD_HD inline void shallow_force(const ShallowParticlesView& p, const Shal
   const float xi = p.x[i], yi = p.y[i], ui = p.u[i], vi = p.v[i];
   const float hi = p.h[i], di = p.d[i];
   float ax = 0, ay = 0;
-  const float reach = 2.0f * fmaxf(hi, pp.h_top);
+  const float reach = 2.0f * max_f(hi, pp.h_top);
   auto neighbour = [&](float xj, float yj, float uj, float vj, std::uint32_t j) {
     const float rx = xj - xi, ry = yj - yi;
     const float r2 = rx * rx + ry * ry;
@@ -245,7 +248,7 @@ RAINFLOOD_HD inline void shallow_force(const ShallowParticlesView& p, const Shal
     ay -= f * ry;
   };
   const ShallowMirrors mirror = mirrors_for(t, nb, xi, yi, reach);
-  nb.for_reaching(xi, yi, reach, [&](std::int64_t c) { return 2.0f * fmaxf(hi, nb.cell_h[c]); }, [&](std::uint32_t j) {
+  nb.for_reaching(xi, yi, reach, [&](std::int64_t c) { return 2.0f * max_f(hi, nb.cell_h[c]); }, [&](std::uint32_t j) {
     const float xj = p.x[j], yj = p.y[j], uj = p.u[j], vj = p.v[j];
     if (j != static_cast<std::uint32_t>(i)) neighbour(xj, yj, uj, vj, j);
     if (!mirror.any()) return;
@@ -296,7 +299,7 @@ RAINFLOOD_HD inline ShallowMove shallow_kick_drift(const ShallowParticlesView& p
 RAINFLOOD_HD inline std::uint32_t shallow_merge_partner(const ShallowParticlesView& p, const ShallowNeighbours& nb, const std::uint8_t* gone,
                                                         float resolution, std::int64_t i) {
   const float xi = p.x[i], yi = p.y[i];
-  const float reach = fmaxf(p.h[i], resolution);
+  const float reach = max_f(p.h[i], resolution);
   std::uint32_t best = k_no_shallow_particle;
   float best_r2 = reach * reach;
   nb.for_near(xi, yi, reach, [&](std::uint32_t j) {
@@ -360,7 +363,7 @@ RAINFLOOD_HD inline void shallow_splat_cell(const ShallowParticlesView& p, const
     double w = 0;
     if (norm[j] > 0) {
       if (!shallow_splat_target(t, eta[j], ix, iy)) return;
-      const float rx = p.x[j] - xc, ry = p.y[j] - yc, h = fmaxf(p.h[j], splat_h_min);
+      const float rx = p.x[j] - xc, ry = p.y[j] - yc, h = max_f(p.h[j], splat_h_min);
       w = static_cast<double>(wendland2d(rx * rx + ry * ry, h)) * norm[j];
     } else if (t.cell_of(p.x[j], p.y[j]) == c) {
       w = 1.0;
@@ -388,7 +391,7 @@ RAINFLOOD_HD inline bool shallow_merge_into(const ShallowParticlesView& p, const
   p.u[i] = static_cast<float>((vi * p.u[i] + vj * p.u[j]) / v);
   p.v[i] = static_cast<float>((vi * p.v[i] + vj * p.v[j]) / v);
   p.d[i] = static_cast<float>((vi * p.d[i] + vj * p.d[j]) / v);
-  p.h[i] = fmaxf(p.h[i], p.h[j]);
+  p.h[i] = max_f(p.h[i], p.h[j]);
   p.volume[i] += p.volume[j];
   p.area[i] = static_cast<float>(v * k_volume_unit_f) / p.d[i];
   return true;
