@@ -11,8 +11,14 @@
 #      RAIN_DT (the rain step of the DEM runs [s], default 1; `rainflood run`'s default is 0.1).
 set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-out=${OUT:-$root/device_out}
-mkdir -p "$out"
+# Everything goes into one archive, $OUT/device_shallow.tgz (the device brings back at most 8 files),
+# written when the script ends, also when a stage fails; DEADLINE_S (default 540) bounds the whole call.
+final=${OUT:-$root/device_out}
+mkdir -p "$final"
+out=$(mktemp -d)
+trap 'tar -czf "$final/device_shallow.tgz" -C "$out" . 2>/dev/null' EXIT
+start_s=$SECONDS
+deadline=${DEADLINE_S:-540}
 build=${DEVICE_BUILD_DIR:-$root/build-device}
 inputs=${SHALLOW_INPUTS:-$root/gpu_inputs}
 stages=${STAGES:-"tests sanitizers bench parity kettle dems big"}
@@ -27,12 +33,19 @@ cmake --build "$build" -j "$(nproc)" --target shallow_gpu_tests shallow_bench sh
 echo "== build ok"
 run_dem=("$build/tests/bench/shallow_dem_run" --rain-dt-s "$rain_dt")
 
+# Seconds a stage may take: STAGE_TIMEOUT, and no later than 15 s before the deadline.
+budget() {
+  local left=$(( deadline - (SECONDS - start_s) - 15 ))
+  (( left < 1 )) && left=1
+  (( left < limit )) && echo "$left" || echo "$limit"
+}
+
 # Device memory in use [MiB], sampled every 200 ms while a command runs; prints the peak.
 with_memory() {
   local log=$1; shift
   nvidia-smi --query-gpu=memory.used --format=csv,noheader,nounits -lms 200 > "$log.mem" 2>/dev/null &
   local sampler=$!
-  timeout "$limit" "$@" > "$log" 2>&1
+  timeout "$(budget)" "$@" > "$log" 2>&1
   local rc=$?
   kill "$sampler" 2>/dev/null; wait "$sampler" 2>/dev/null
   echo "rc=$rc peak device memory $(sort -n "$log.mem" | tail -1) MiB" | tee -a "$log"
@@ -40,25 +53,27 @@ with_memory() {
 }
 
 for stage in $stages; do
+  (( SECONDS - start_s > deadline - 20 )) && { echo "== deadline: stage $stage and later not run"; break; }
+  echo "== stage $stage at $(( SECONDS - start_s )) s"
   case $stage in
     tests)
-      timeout "$limit" "$build/tests/shallow_gpu_tests" > "$out/shallow_gpu_tests.log" 2>&1
+      timeout "$(budget)" "$build/tests/shallow_gpu_tests" > "$out/shallow_gpu_tests.log" 2>&1
       echo "== shallow_gpu_tests rc=$?"; grep -E "^\[  (PASSED|FAILED|SKIPPED) |^(first step|lake|Ritter|rain|Thacker|split)" "$out/shallow_gpu_tests.log" ;;
     sanitizers)
-      compute-sanitizer --tool memcheck "$build/tests/shallow_gpu_tests" --gtest_filter='*FirstStep*:*Splitting*:*RainOnASlope*' \
+      timeout "$(budget)" compute-sanitizer --tool memcheck "$build/tests/shallow_gpu_tests" --gtest_filter='*FirstStep*:*Splitting*:*RainOnASlope*' \
         > "$out/memcheck_shallow.log" 2>&1
       echo "== memcheck rc=$? $(grep -E 'ERROR SUMMARY' "$out/memcheck_shallow.log")"
-      compute-sanitizer --tool racecheck "$build/tests/shallow_gpu_tests" --gtest_filter='*FirstStep*:*Splitting*' \
+      timeout "$(budget)" compute-sanitizer --tool racecheck "$build/tests/shallow_gpu_tests" --gtest_filter='*FirstStep*:*Splitting*' \
         > "$out/racecheck_shallow.log" 2>&1
       echo "== racecheck rc=$? $(grep -E 'RACECHECK SUMMARY|ERROR SUMMARY' "$out/racecheck_shallow.log")" ;;
     bench)
-      timeout "$limit" "$build/tests/bench/shallow_bench" --gpu --seconds 2 > "$out/shallow_bench_gpu.log" 2>&1
+      timeout "$(budget)" "$build/tests/bench/shallow_bench" --gpu --seconds 2 > "$out/shallow_bench_gpu.log" 2>&1
       echo "== shallow_bench --gpu rc=$?"; cat "$out/shallow_bench_gpu.log" ;;
     parity)
-      # The kettle's first 20 minutes on both backends: volumes and the depth maps compared on the host.
+      # The kettle storm's first PARITY_HOURS (default 5 min) on both backends: volumes and depth maps compared on the host.
       for b in cuda cpu; do
-        with_memory "$out/kettle_20min_$b.log" "${run_dem[@]}" "$inputs/minnesota_kettle_lidar_1m.asc" --backend $b --end-hours 0.3333 \
-          --every-s 300 --out "$out/kettle_20min_$b.asc"
+        with_memory "$out/kettle_start_$b.log" "${run_dem[@]}" "$inputs/minnesota_kettle_lidar_1m.asc" --backend $b --end-hours "${PARITY_HOURS:-0.0833}" \
+          --every-s 60 --out "$out/kettle_start_$b.asc"
       done ;;
     kettle)
       with_memory "$out/kettle_cuda.log" "${run_dem[@]}" "$inputs/minnesota_kettle_lidar_1m.asc" --backend cuda --every-s 900 \

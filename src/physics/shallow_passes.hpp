@@ -223,6 +223,56 @@ RAINFLOOD_HD inline void shallow_depth(const ShallowParticlesView& p, const Shal
   p.area[i] = vi / d;
 }
 
+/// The bed at (x, y) seen through the kernel of smoothing length h: the kernel-weighted mean of the
+/// valid DEM cell centres within 2h (the bilinear bed where none is). A particle's surface is its
+/// depth plus this bed: both are smoothed at its h.
+RAINFLOOD_HD inline float smoothed_bed(const ShallowTerrainView& t, float x, float y, float h) {
+  float sum = 0, weight = 0;
+  t.for_cells_near(x, y, 2.0f * h, [&](int ix, int iy, float xc, float yc) {
+    if (!t.inside(ix, iy) || !t.valid[static_cast<std::int64_t>(iy) * t.nx + ix]) return;
+    const float w = wendland2d((xc - x) * (xc - x) + (yc - y) * (yc - y), h);
+    sum += w * t.bed[static_cast<std::int64_t>(iy) * t.nx + ix];
+    weight += w;
+  });
+  return weight > 0 ? sum / weight : t.bed_at(x, y);
+}
+
+/// The bed's gradient at (x, y) seen through the kernel of smoothing length h: the kernel-weighted
+/// least-squares gradient over the DEM cell centres within 2h, which is grad (W * b) in the continuum,
+/// the same smoothing the depth by summation gives the water (so a lake at rest balances); exact for
+/// a plane. Nodata cells take no part. Falls back to the bilinear gradient where too few cells lie
+/// within reach.
+RAINFLOOD_HD inline void smoothed_bed_gradient(const ShallowTerrainView& t, float x, float y, float h, float& gx, float& gy) {
+  const float b0 = bed_height(t.bed_view(), x, y, gx, gy);
+  // Every k-th cell centre (on the grid's own multiples of k) where h spans many cells, so that about
+  // 20 samples take part whatever h is.
+  const int k = max_int(1, static_cast<int>(h / (1.3f * max_f(t.dx, t.dy))));
+  const float radius = 2.0f * h;
+  const int ix0 = max_int(0, static_cast<int>(floorf((x - radius) / t.dx - 0.5f)) + 1);
+  const int ix1 = min_int(t.nx - 1, static_cast<int>(floorf((x + radius) / t.dx - 0.5f)));
+  const int iy0 = max_int(0, static_cast<int>(floorf((y - radius) / t.dy - 0.5f)) + 1);
+  const int iy1 = min_int(t.ny - 1, static_cast<int>(floorf((y + radius) / t.dy - 0.5f)));
+  float sx = 0, sy = 0, mxx = 0, mxy = 0, myy = 0;
+  for (int iy = (iy0 + k - 1) / k * k; iy <= iy1; iy += k)
+    for (int ix = (ix0 + k - 1) / k * k; ix <= ix1; ix += k) {
+      const std::int64_t c = static_cast<std::int64_t>(iy) * t.nx + ix;
+      if (!t.valid[c]) continue;
+      const float rx = (static_cast<float>(ix) + 0.5f) * t.dx - x, ry = (static_cast<float>(iy) + 0.5f) * t.dy - y;
+      const float f = wendland2d_grad_factor(rx * rx + ry * ry, h);
+      if (f <= 0.0f) continue;
+      const float db = t.bed[c] - b0;
+      sx += f * db * rx;
+      sy += f * db * ry;
+      mxx += f * rx * rx;
+      mxy += f * rx * ry;
+      myy += f * ry * ry;
+    }
+  const float det = mxx * myy - mxy * mxy;
+  if (!(det > 1e-3f * (mxx * myy))) return;
+  gx = (myy * sx - mxy * sy) / det;
+  gy = (mxx * sy - mxy * sx) / det;
+}
+
 /// The acceleration of particle i: the variational pressure pairs, Monaghan's viscosity (both with the
 /// mirror images across closed edges, their velocity reflected) and the raster's bed slope. Pairs
 /// interact within 2 max(h_i, h_j); the neighbour cells farther than 2 max(h_i, their largest h) are
@@ -258,7 +308,7 @@ RAINFLOOD_HD inline void shallow_force(const ShallowParticlesView& p, const Shal
     if (mirror.in_x() && mirror.in_y()) neighbour(mx, my, -uj, -vj, j);
   });
   float gx = 0, gy = 0;
-  (void)bed_height(t.bed_view(), xi, yi, gx, gy);
+  smoothed_bed_gradient(t, xi, yi, hi, gx, gy);
   p.ax[i] = ax - g * gx;
   p.ay[i] = ay - g * gy;
 }

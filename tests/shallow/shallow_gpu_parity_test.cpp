@@ -116,7 +116,7 @@ TEST(ShallowGpuParity, ALakeAtRestStaysAsNearRestAsOnTheCpu) {
   EXPECT_EQ(gpu->held(), start);
   EXPECT_EQ(gpu->outflow(), physics::VolumeTotal{0});
   EXPECT_EQ(gpu->particles().total_volume(), start);
-  EXPECT_LT(vg, 0.1) << "the CPU test's bound";
+  EXPECT_LT(vg, 0.01) << "SHALLOW.md's goal, as on the CPU";
   EXPECT_LT(m.relative_l1, 0.02);
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "physics/shallow_passes.hpp"
 #include "physics/sph_particle.hpp"
 
 namespace rainflood::test_support {
@@ -20,6 +21,12 @@ double bed_at(const terrain::Terrain& t, double x, double y) {
                      static_cast<float>(t.dy)};
   float gx = 0, gy = 0;
   return physics::bed_height(b, static_cast<float>(x), static_cast<float>(y), gx, gy);
+}
+
+double smoothed_bed_at(const terrain::Terrain& t, double x, double y, double h) {
+  const physics::ShallowTerrainView v{t.elevation.data.data(), t.valid.data.data(), nullptr, nullptr, t.nx(), t.ny(),
+                                      static_cast<float>(t.dx), static_cast<float>(t.dy), false, false};
+  return physics::smoothed_bed(v, static_cast<float>(x), static_cast<float>(y), static_cast<float>(h));
 }
 
 shallow::Particles fill_to_surface(const terrain::Terrain& t, double spacing, const std::function<double(double, double)>& surface,

@@ -25,4 +25,8 @@ long run_until(shallow::Solver& s, double t_end, double max_dt = 1.0);
 /// The bed the solver sees at (x, y): bilinear through the cell centres.
 double bed_at(const terrain::Terrain& t, double x, double y);
 
+/// The bed at (x, y) smoothed by the kernel of smoothing length h (physics::smoothed_bed): a
+/// particle's surface is its depth plus this.
+double smoothed_bed_at(const terrain::Terrain& t, double x, double y, double h);
+
 }  // namespace rainflood::test_support
