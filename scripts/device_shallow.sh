@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # On the GPU machine (no GDAL): the shallow-water engine's CUDA backend (issue 18) built, tested and
-# measured in one call. Each stage writes its log to $OUT as it ends, so a call cut short still brings
-# back what it finished.
+# measured in one call, stage by stage, each bounded in time; every log and result goes into
+# $OUT/device_shallow.tgz when the script ends.
 #
-# Usage: bash scripts/device_shallow.sh
+# Usage: bash scripts/device_shallow.sh   (the device call carries gpu_inputs/, which git ignores)
 # Env: STAGES (default "tests sanitizers bench parity kettle dems big"), SHALLOW_INPUTS (the ESRI ASCII
 #      DEMs, default gpu_inputs/: made on a machine with GDAL by `gdal_translate -of AAIGrid`, the Eno
-#      DEM warped to UTM 17N at 10 m first), DEVICE_BUILD_DIR, BIG_N (cells per side of the generated
+#      DEM warped to UTM 17N at 10 m first: scripts/make_gpu_inputs.sh), DEVICE_BUILD_DIR, BIG_N (cells per side of the generated
 #      domain, default 4096), BIG_HOURS (its simulated hours, default 0.25), STAGE_TIMEOUT (s, default 400),
 #      RAIN_DT (the rain step of the DEM runs [s], default 1; `rainflood run`'s default is 0.1).
 set -uo pipefail
