@@ -66,7 +66,11 @@ struct LakeScene {
 }  // namespace
 
 TEST(ShallowGpuParity, TheFirstStepIsTheCpusToRounding) {
+  // The lake without its island: no thin shore particles, so no merge (the one pass whose order
+  // differs between the backends) in the first step.
   LakeScene scene;
+  scene.t = shaped_terrain(30, 30, 2.0, [](double x, double y) { return 0.2 * std::sin(x / 6.0) * std::cos(y / 8.0); });
+  scene.water = fill_to_surface(scene.t, 2.0, [](double, double) { return 1.0; });
   auto gpu = gpu_solver(scene.t, scene.cfg);
   SKIP_WITHOUT_GPU(gpu);
   auto cpu = shallow::make_cpu_solver(scene.t, scene.cfg);
