@@ -20,7 +20,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
 
 #include "cuda_backend.hpp"
 #include "cuda_check.cuh"
@@ -59,6 +58,7 @@ struct StepStats {
   unsigned dt_bits;      ///< ordered bits of the smallest stable step
   unsigned too_full;     ///< rain would push a particle past the volume cap
   unsigned births;       ///< cells that give birth this call
+  unsigned splat_top_bits;  ///< ordered bits of the depth map's largest splat smoothing length
 };
 
 // --- sort ------------------------------------------------------------------------------------------
@@ -146,30 +146,20 @@ struct ParticleArrays {
   physics::ShallowParticlesView view(std::int64_t n) {
     return {x.get(), y.get(), u.get(), v.get(), d.get(), h.get(), area.get(), ax.get(), ay.get(), volume.get(), n};
   }
+  /// Every array to at least n elements, keeping the first `keep`.
+  void grow(std::size_t n, std::size_t keep, cudaStream_t s) {
+    for (auto* b : {&x, &y, &u, &v, &d, &h, &area, &ax, &ay}) grow_keeping(*b, n, keep, s);
+    grow_keeping(volume, n, keep, s);
+  }
 };
-
-/// out[k] = in[i], every array.
-__device__ inline void copy_particle(const physics::ShallowParticlesView& in, std::int64_t i, const physics::ShallowParticlesView& out,
-                                     std::int64_t k) {
-  out.x[k] = in.x[i];
-  out.y[k] = in.y[i];
-  out.u[k] = in.u[i];
-  out.v[k] = in.v[i];
-  out.d[k] = in.d[i];
-  out.h[k] = in.h[i];
-  out.area[k] = in.area[i];
-  out.ax[k] = in.ax[i];
-  out.ay[k] = in.ay[i];
-  out.volume[k] = in.volume[i];
-}
 
 __global__ void compact_kernel(physics::ShallowParticlesView in, physics::ShallowParticlesView out, const std::uint32_t* keep,
                                const std::uint32_t* offset) {
-  RAINFLOOD_GRID_STRIDE(i, in.n) if (keep[i]) copy_particle(in, i, out, offset[i]);
+  RAINFLOOD_GRID_STRIDE(i, in.n) if (keep[i]) physics::shallow_copy_particle(in, i, out, offset[i]);
 }
 
 __global__ void gather_all_kernel(physics::ShallowParticlesView in, physics::ShallowParticlesView out, const std::uint32_t* order) {
-  RAINFLOOD_GRID_STRIDE(k, in.n) copy_particle(in, order[k], out, k);
+  RAINFLOOD_GRID_STRIDE(k, in.n) physics::shallow_copy_particle(in, order[k], out, k);
 }
 
 /// Split flags over the kept particles (their count in stats->kept), and the largest h after the split.
@@ -279,7 +269,7 @@ __global__ void rain_take_kernel(physics::ShallowParticlesView p, const ull* min
 }
 
 __global__ void births_kernel(physics::ShallowParticlesView p, physics::ShallowTerrainView t, const VolumeCount* add,
-                              const std::uint32_t* birth, const std::uint32_t* offset, std::int64_t cells, float cell_area, float h0) {
+                              const std::uint32_t* birth, const std::uint32_t* offset, std::int64_t cells, float cell_area, float h_birth) {
   RAINFLOOD_GRID_STRIDE(c, cells) {
     if (!birth[c]) continue;
     const std::int64_t i = p.n + offset[c];
@@ -289,7 +279,7 @@ __global__ void births_kernel(physics::ShallowParticlesView p, physics::ShallowT
     p.u[i] = p.v[i] = 0.0f;
     p.volume[i] = add[c];
     p.d[i] = static_cast<float>(add[c]) * physics::k_volume_unit_f / cell_area;
-    p.h[i] = h0;
+    p.h[i] = h_birth;
     p.area[i] = 0.0f;
     p.ax[i] = p.ay[i] = 0.0f;
   }
@@ -360,18 +350,13 @@ public:
 
   void add_particles(const shallow::Particles& b) override {
     invalidate();
-    const std::size_t add = b.size();
-    if (add == 0) return;
-    shallow::Particles in;
-    const float h0 = m_p.smoothing_ratio * std::sqrt(m_k.cell_area);
-    for (std::size_t k = 0; k < add; ++k) {
-      in.push(b.x[k], b.y[k], b.volume[k], b.u[k], b.v[k]);
-      in.d.back() = k < b.d.size() && b.d[k] > 0 ? b.d[k] : static_cast<float>(b.volume[k]) * physics::k_volume_unit_f / m_k.cell_area;
-      in.h.back() = std::clamp(k < b.h.size() && b.h[k] > 0 ? b.h[k] : h0, m_p.h_min, m_k.h_max);
-      m_h_sort = std::max(m_h_sort, in.h.back());
-      m_held += b.volume[k];
+    if (b.size() == 0) return;
+    const shallow::Particles in = shallow::prepared_particles(b, m_k);
+    for (std::size_t k = 0; k < in.size(); ++k) {
+      m_h_sort = std::max(m_h_sort, in.h[k]);
+      m_held += in.volume[k];
     }
-    append(in, std::vector<float>(add, 0.0f), std::vector<float>(add, 0.0f));
+    append(in, std::vector<float>(in.size(), 0.0f), std::vector<float>(in.size(), 0.0f));
   }
 
   [[nodiscard]] double stable_dt() override {
@@ -440,21 +425,16 @@ public:
     s = read_stats();
     if (s.too_full) {
       invalidate();
-      std::ostringstream msg;
-      msg << "shallow-water SPH: at t = " << m_time << " s a particle would hold more than "
-          << static_cast<double>(physics::k_particle_volume_cap) * physics::k_volume_unit_m3
-          << " m3, the most its 64-bit volume count keeps; expected a finer shallow.resolution_m (now " << m_k.resolution << " m)";
-      throw shallow::NumericalError(msg.str());
+      throw shallow::NumericalError(shallow::particle_cap_message(m_time, m_k.resolution));
     }
     m_held += total;
     if (born) {
       const std::size_t n = static_cast<std::size_t>(m_n) + born;
       grow_state(n);
-      const float h0 = std::clamp(m_p.smoothing_ratio * std::sqrt(m_k.cell_area), m_p.h_min, m_k.h_max);
       births_kernel<<<blocks_for(m_cells), k_block, 0, m_stream>>>(view(), terrain_view(), add, m_birth.get(), m_birth_offset.get(), m_cells,
-                                                                    m_k.cell_area, h0);
+                                                                    m_k.cell_area, m_k.h_birth);
       RAINFLOOD_CUDA_CHECK_LAUNCH("births_kernel");
-      m_h_sort = std::max(m_h_sort, h0);
+      m_h_sort = std::max(m_h_sort, m_k.h_birth);
       m_n = static_cast<std::int64_t>(n);
     }
     sync();
@@ -485,9 +465,9 @@ public:
 
   [[nodiscard]] shallow::SolverState save_state() const override {
     shallow::SolverState s;
-    download_particles(s.particles);
     download(m_a.ax, s.ax);
     download(m_a.ay, s.ay);
+    download_particles(s.particles);  // synchronises
     s.outflow = m_outflow;
     s.time = m_time;
     s.steps = m_steps;
@@ -536,11 +516,11 @@ private:
     m_cover_fresh = false;
   }
 
+  /// Queues the copy of the first m_n elements; the caller synchronises.
   template <class T>
   void download(const DeviceBuffer<T>& b, std::vector<T>& host) const {
     host.resize(static_cast<std::size_t>(m_n));
     if (m_n) RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(host.data(), b.get(), host.size() * sizeof(T), cudaMemcpyDeviceToHost, m_stream));
-    sync();
   }
   void download_particles(shallow::Particles& out) const {
     download(m_a.x, out.x);
@@ -550,16 +530,13 @@ private:
     download(m_a.d, out.d);
     download(m_a.h, out.h);
     download(m_a.volume, out.volume);
+    sync();
   }
 
-  void grow_state(std::size_t n) {
-    const auto keep = static_cast<std::size_t>(m_n);
-    for (auto* b : {&m_a.x, &m_a.y, &m_a.u, &m_a.v, &m_a.d, &m_a.h, &m_a.area, &m_a.ax, &m_a.ay}) grow_keeping(*b, n, keep, m_stream);
-    grow_keeping(m_a.volume, n, keep, m_stream);
-  }
+  void grow_state(std::size_t n) { m_a.grow(n, static_cast<std::size_t>(m_n), m_stream); }
   void ensure_scratch(std::size_t n) {
-    for (auto* b : {&m_b.x, &m_b.y, &m_b.u, &m_b.v, &m_b.d, &m_b.h, &m_b.area, &m_b.ax, &m_b.ay, &m_eta, &m_norm}) grow_keeping(*b, n, 0, m_stream);
-    grow_keeping(m_b.volume, n, 0, m_stream);
+    m_b.grow(n, 0, m_stream);
+    for (auto* b : {&m_eta, &m_norm}) grow_keeping(*b, n, 0, m_stream);
     for (auto* b : {&m_key, &m_key_sorted, &m_index, &m_order, &m_partner, &m_claim, &m_keep, &m_offset}) grow_keeping(*b, n + 1, 0, m_stream);
     grow_keeping(m_gone, n, 0, m_stream);
     grow_keeping(m_merged, n, 0, m_stream);
@@ -589,18 +566,7 @@ private:
     sync();  // the host vectors may go
   }
 
-  /// out[k] = sum of in[< k] for k in [0, n]; returns out[n] (a host read).
-  std::uint32_t exclusive_scan(const std::uint32_t* in, std::uint32_t* out, std::int64_t n) {
-    RAINFLOOD_CUDA_CHECK(cudaMemsetAsync(out, 0, sizeof(std::uint32_t), m_stream));
-    std::size_t bytes = 0;
-    RAINFLOOD_CUDA_CHECK(cub::DeviceScan::InclusiveSum(nullptr, bytes, in, out + 1, n, m_stream));
-    grow_keeping(m_temp, bytes, 0, m_stream);
-    RAINFLOOD_CUDA_CHECK(cub::DeviceScan::InclusiveSum(m_temp.get(), bytes, in, out + 1, n, m_stream));
-    std::uint32_t total = 0;
-    RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(&total, out + n, sizeof total, cudaMemcpyDeviceToHost, m_stream));
-    sync();
-    return total;
-  }
+  /// out[k] = sum of in[< k] for k in [0, n], on the device.
   void exclusive_scan_on_device(const std::uint32_t* in, std::uint32_t* out, std::int64_t n) {
     RAINFLOOD_CUDA_CHECK(cudaMemsetAsync(out, 0, sizeof(std::uint32_t), m_stream));
     std::size_t bytes = 0;
@@ -608,14 +574,22 @@ private:
     grow_keeping(m_temp, bytes, 0, m_stream);
     RAINFLOOD_CUDA_CHECK(cub::DeviceScan::InclusiveSum(m_temp.get(), bytes, in, out + 1, n, m_stream));
   }
+  /// The same, and returns out[n] (a host read).
+  std::uint32_t exclusive_scan(const std::uint32_t* in, std::uint32_t* out, std::int64_t n) {
+    exclusive_scan_on_device(in, out, n);
+    std::uint32_t total = 0;
+    RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(&total, out + n, sizeof total, cudaMemcpyDeviceToHost, m_stream));
+    sync();
+    return total;
+  }
 
   // --- sort ------------------------------------------------------------------------------------------
   void sort_and_bin() {
     m_cover_fresh = false;  // the owners are particle indices, which the sort permutes
-    m_nb_size = std::max({1.25f * m_h_sort, m_k.splat_h, m_p.h_min});
-    m_nb_size = std::min(std::max(m_nb_size, m_k.splat_h), std::max(m_k.h_max, m_k.splat_h));
-    m_nbx = std::max(1, static_cast<int>(std::ceil(m_k.width / m_nb_size)));
-    m_nby = std::max(1, static_cast<int>(std::ceil(m_k.height / m_nb_size)));
+    const shallow::NeighbourCells cells_now = neighbour_cells_for(m_h_sort, m_k);
+    m_nb_size = cells_now.size;
+    m_nbx = cells_now.nx;
+    m_nby = cells_now.ny;
     const std::int64_t cells = static_cast<std::int64_t>(m_nbx) * m_nby;
     m_nb_cells = cells;
     const auto n = static_cast<std::size_t>(m_n);
@@ -683,12 +657,7 @@ private:
     RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(&m_stats.get()->splits, m_offset.get() + m_n, sizeof(unsigned),
                                          cudaMemcpyDeviceToDevice, m_stream));
     s = read_stats();
-    if (s.bad) {
-      std::ostringstream msg;
-      msg << "shallow-water SPH (cuda): a non-finite velocity or position at t = " << m_time << " s (dt = " << dt
-          << " s); expected a stable step: lower shallow.cfl";
-      throw shallow::NumericalError(msg.str());
-    }
+    if (s.bad) throw shallow::NumericalError(shallow::non_finite_message(m_time, dt));
     m_n = s.kept;
     if (s.splits) {
       const std::size_t n = static_cast<std::size_t>(m_n) + 6 * static_cast<std::size_t>(s.splits);
@@ -738,7 +707,7 @@ private:
     RAINFLOOD_CUDA_CHECK_LAUNCH("splat_norm_kernel");
     StepStats s{};
     RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(m_stats.get(), &s, sizeof s, cudaMemcpyHostToDevice, m_stream));
-    unsigned* top = &m_stats.get()->h_bits;
+    unsigned* top = &m_stats.get()->splat_top_bits;
     bin_reach_kernel<<<blocks_for(m_nb_cells), k_block, 0, m_stream>>>(m_a.h.get(), m_start.get(), m_nb_cells, m_k.splat_h, m_bin_reach.get(),
                                                                        top);
     RAINFLOOD_CUDA_CHECK_LAUNCH("bin_reach_kernel");

@@ -89,6 +89,20 @@ struct ShallowParticlesView {
   RAINFLOOD_HD float volume_m3(std::int64_t j) const { return static_cast<float>(volume[j]) * k_volume_unit_f; }
 };
 
+/// out's particle k = in's particle i, every array (in and out may be the same arrays).
+RAINFLOOD_HD inline void shallow_copy_particle(const ShallowParticlesView& in, std::int64_t i, const ShallowParticlesView& out, std::int64_t k) {
+  out.x[k] = in.x[i];
+  out.y[k] = in.y[i];
+  out.u[k] = in.u[i];
+  out.v[k] = in.v[i];
+  out.d[k] = in.d[i];
+  out.h[k] = in.h[i];
+  out.area[k] = in.area[i];
+  out.ax[k] = in.ax[i];
+  out.ay[k] = in.ay[i];
+  out.volume[k] = in.volume[i];
+}
+
 /// The neighbour grid: square cells of `size` over the domain, particles sorted by cell, the particles
 /// of cell c at [start[c], start[c + 1]).
 struct ShallowNeighbours {

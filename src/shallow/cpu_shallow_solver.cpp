@@ -15,7 +15,6 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <sstream>
 
 #include "physics/shallow_passes.hpp"
 #include "shallow/shallow_solver.hpp"
@@ -28,26 +27,15 @@ namespace {
 using physics::VolumeCount;
 using physics::VolumeTotal;
 
-constexpr float k_unit = static_cast<float>(physics::k_volume_unit_m3);
 using physics::k_particle_volume_cap;
-constexpr std::uint32_t k_no_particle = std::numeric_limits<std::uint32_t>::max();
+constexpr std::uint32_t k_no_particle = physics::k_no_shallow_particle;
 
 class CpuSolver final : public Solver {
 public:
   CpuSolver(const terrain::Terrain& t, const ShallowConfig& c)
-      : m_valid(t.valid), m_bed(sph::bed_elevations(t, 0.0)), m_manning(sph::manning_per_cell(t)), m_config(c) {
-    const SolverConstants k = solver_constants(t, c);
-    m_p = k.params;
-    m_separating_share = k.separating_share;
-    m_cell_area = k.cell_area;
-    m_resolution = k.resolution;
-    m_h_max = k.h_max;
-    m_splat_h = k.splat_h;
-    m_birth_volume = k.birth_volume;
-    m_width = k.width;
-    m_height = k.height;
-    m_lattice_norm = k.lattice_norm;
-    m_near_nodata_wall = near_nodata_walls(m_valid, m_p.nodata_open, m_h_max, m_p.cell_dx, m_p.cell_dy);
+      : m_valid(t.valid), m_bed(sph::bed_elevations(t, 0.0)), m_manning(sph::manning_per_cell(t)), m_config(c),
+        m_k(solver_constants(t, c)), m_p(m_k.params) {
+    m_near_nodata_wall = near_nodata_walls(m_valid, m_p.nodata_open, m_k.h_max, m_p.cell_dx, m_p.cell_dy);
   }
 
   [[nodiscard]] std::string backend_name() const override {
@@ -56,14 +44,12 @@ public:
 
   void add_particles(const Particles& b) override {
     invalidate();
-    const float h0 = m_p.smoothing_ratio * std::sqrt(m_cell_area);
-    for (std::size_t k = 0; k < b.size(); ++k) {
-      m_s.push(b.x[k], b.y[k], b.volume[k], b.u[k], b.v[k]);
-      const float dk = k < b.d.size() && b.d[k] > 0 ? b.d[k] : static_cast<float>(b.volume[k]) * k_unit / m_cell_area;
-      const float hk = k < b.h.size() && b.h[k] > 0 ? b.h[k] : h0;
-      m_s.d.back() = dk;
-      m_s.h.back() = std::clamp(hk, m_p.h_min, m_h_max);
-      m_held += b.volume[k];
+    const Particles in = prepared_particles(b, m_k);
+    for (std::size_t k = 0; k < in.size(); ++k) {
+      m_s.push(in.x[k], in.y[k], in.volume[k], in.u[k], in.v[k]);
+      m_s.d.back() = in.d[k];
+      m_s.h.back() = in.h[k];
+      m_held += in.volume[k];
     }
     m_ax.resize(m_s.size(), 0.0f);
     m_ay.resize(m_s.size(), 0.0f);
@@ -117,14 +103,6 @@ public:
     return true;
   }
 
-  [[nodiscard]] std::string fmt_particle_cap_message() const {
-    std::ostringstream msg;
-    msg << "shallow-water SPH: at t = " << m_time << " s a particle would hold more than "
-        << static_cast<double>(k_particle_volume_cap) * physics::k_volume_unit_m3
-        << " m3, the most its 64-bit volume count keeps; expected a finer shallow.resolution_m (now " << m_resolution << " m)";
-    return msg.str();
-  }
-
   void add_cell_volume(const core::Grid<VolumeCount>& volume) override {
     refresh_cover();  // the footprints of the particles as wet_cells() saw them
     // Particles per cell, in their present order (deterministic).
@@ -157,7 +135,7 @@ public:
     }
     if (too_full) {
       invalidate();
-      throw NumericalError(fmt_particle_cap_message());
+      throw NumericalError(particle_cap_message(m_time, m_k.resolution));
     }
     Particles born;
     for (std::size_t c = 0; c < cells; ++c) {
@@ -191,8 +169,8 @@ public:
   [[nodiscard]] double time() const override { return m_time; }
   [[nodiscard]] std::int64_t splits() const override { return m_splits; }
   [[nodiscard]] std::int64_t merges() const override { return m_merges; }
-  [[nodiscard]] VolumeCount birth_volume() const override { return m_birth_volume; }
-  [[nodiscard]] double resolution_m() const override { return m_resolution; }
+  [[nodiscard]] VolumeCount birth_volume() const override { return m_k.birth_volume; }
+  [[nodiscard]] double resolution_m() const override { return m_k.resolution; }
 
   [[nodiscard]] SolverState save_state() const override {
     SolverState s;
@@ -233,13 +211,12 @@ private:
             m_ax.data(), m_ay.data(), m_s.volume.data(), static_cast<std::int64_t>(m_s.size())};
   }
   [[nodiscard]] physics::ShallowNeighbours neighbours() const {
-    return {m_start.data(), m_cell_h.empty() ? nullptr : m_cell_h.data(), m_nb_size, m_nbx, m_nby, m_width, m_height};
+    return {m_start.data(), m_cell_h.empty() ? nullptr : m_cell_h.data(), m_nb_size, m_nbx, m_nby, m_k.width, m_k.height};
   }
   [[nodiscard]] physics::ShallowPassParams pass_params() const {
-    return {m_lattice_norm, m_separating_share, m_nb_size, m_h_top};
+    return {m_k.lattice_norm, m_k.separating_share, m_nb_size, m_h_top};
   }
   [[nodiscard]] std::size_t dem_cell(float x, float y) const { return static_cast<std::size_t>(terrain_view().cell_of(x, y)); }
-  [[nodiscard]] bool inside(int ix, int iy) const { return ix >= 0 && iy >= 0 && ix < m_p.nx && iy < m_p.ny; }
 
   // --- 1. sort ------------------------------------------------------------------------------------
   void sort_and_bin() {
@@ -247,10 +224,10 @@ private:
     float h_top = 0;
     for (float h : m_s.h) h_top = std::max(h_top, h);
     // Cells at least the largest h (so 2h fits two cells) and the splat's h, with room for h to grow.
-    m_nb_size = std::max({1.25f * h_top, m_splat_h, m_p.h_min});
-    m_nb_size = std::min(std::max(m_nb_size, m_splat_h), std::max(m_h_max, m_splat_h));
-    m_nbx = std::max(1, static_cast<int>(std::ceil(m_width / m_nb_size)));
-    m_nby = std::max(1, static_cast<int>(std::ceil(m_height / m_nb_size)));
+    const NeighbourCells cells_now = neighbour_cells_for(h_top, m_k);
+    m_nb_size = cells_now.size;
+    m_nbx = cells_now.nx;
+    m_nby = cells_now.ny;
     const std::size_t n = m_s.size();
     const std::size_t cells = static_cast<std::size_t>(m_nbx) * static_cast<std::size_t>(m_nby);
     m_start.assign(cells + 1, 0);
@@ -331,12 +308,7 @@ private:
       vmax = std::max(vmax, std::sqrt(m_s.u[i] * m_s.u[i] + m_s.v[i] * m_s.v[i]));
       dmax = std::max(dmax, m_s.d[i]);
     }
-    if (bad) {
-      std::ostringstream msg;
-      msg << "shallow-water SPH: a non-finite velocity or position at t = " << m_time << " s (dt = " << dt
-          << " s); expected a stable step: lower shallow.cfl";
-      throw NumericalError(msg.str());
-    }
+    if (bad) throw NumericalError(non_finite_message(m_time, dt));
     r.max_speed = vmax;
     r.max_depth = dmax;
     std::int64_t left = 0;
@@ -349,32 +321,27 @@ private:
     return left;  // split_and_merge removes them, after its search on this step's neighbour grid
   }
 
+  /// Resizes every particle array to n.
+  void resize_particles(std::size_t n) {
+    for (auto* a : {&m_s.x, &m_s.y, &m_s.u, &m_s.v, &m_s.d, &m_s.h, &m_area, &m_ax, &m_ay}) a->resize(n);
+    m_s.volume.resize(n);
+  }
+
   /// Drops the particles marked in `gone`, keeping the order of the rest.
   void compact(const std::vector<std::uint8_t>& gone) {
-    std::size_t k = 0;
-    for (std::size_t i = 0; i < m_s.size(); ++i) {
-      if (gone[i]) continue;
-      if (k != i) {
-        m_s.x[k] = m_s.x[i];
-        m_s.y[k] = m_s.y[i];
-        m_s.u[k] = m_s.u[i];
-        m_s.v[k] = m_s.v[i];
-        m_s.d[k] = m_s.d[i];
-        m_s.h[k] = m_s.h[i];
-        m_s.volume[k] = m_s.volume[i];
-        m_area[k] = m_area[i];
-        m_ax[k] = m_ax[i];
-        m_ay[k] = m_ay[i];
-      }
+    const physics::ShallowParticlesView p = particles_view();
+    std::int64_t k = 0;
+    for (std::int64_t i = 0; i < p.n; ++i) {
+      if (gone[static_cast<std::size_t>(i)]) continue;
+      if (k != i) physics::shallow_copy_particle(p, i, p, k);
       ++k;
     }
-    for (auto* a : {&m_s.x, &m_s.y, &m_s.u, &m_s.v, &m_s.d, &m_s.h, &m_area, &m_ax, &m_ay}) a->resize(k);
-    m_s.volume.resize(k);
+    resize_particles(static_cast<std::size_t>(k));
   }
 
   // --- 6. split and merge -------------------------------------------------------------------------
   void split_and_merge(StepReport& r) {
-    const float res2 = m_resolution * m_resolution;
+    const float res2 = m_k.resolution * m_k.resolution;
     const float a_max = static_cast<float>(m_config.split_area) * res2;
     const float a_min = static_cast<float>(m_config.merge_area) * res2;
     const std::size_t n = m_s.size();
@@ -383,10 +350,11 @@ private:
     // The particles that left this step are dropped with the merged ones.
     std::vector<std::uint8_t>& gone = m_leaving;
     int merges = 0;
+    const physics::ShallowParticlesView p = particles_view();  // no array changes size while merging
+    const physics::ShallowNeighbours nb = neighbours();
     for (std::size_t i = 0; i < n; ++i) {
       if (gone[i] || !(m_area[i] < a_min)) continue;
-      const physics::ShallowParticlesView p = particles_view();
-      const std::uint32_t j = physics::shallow_merge_partner(p, neighbours(), gone.data(), m_resolution, static_cast<std::int64_t>(i));
+      const std::uint32_t j = physics::shallow_merge_partner(p, nb, gone.data(), m_k.resolution, static_cast<std::int64_t>(i));
       if (j == physics::k_no_shallow_particle || !physics::shallow_merge_into(p, t, static_cast<std::int64_t>(i), j)) continue;
       gone[j] = 1;
       ++merges;
@@ -396,19 +364,15 @@ private:
     // the children go to the end, in the order of their parents.
     const std::size_t m = m_s.size();
     std::vector<std::uint32_t> splitting;
-    {
-      const physics::ShallowParticlesView p = particles_view();
-      for (std::size_t i = 0; i < m; ++i)
-        if (physics::shallow_wants_split(p, t, a_max, 7 * m_birth_volume, static_cast<std::int64_t>(i)))
-          splitting.push_back(static_cast<std::uint32_t>(i));
-    }
+    const physics::ShallowParticlesView kept = particles_view();
+    for (std::size_t i = 0; i < m; ++i)
+      if (physics::shallow_wants_split(kept, t, a_max, 7 * m_k.birth_volume, static_cast<std::int64_t>(i)))
+        splitting.push_back(static_cast<std::uint32_t>(i));
     const int splits = static_cast<int>(splitting.size());
     if (splits) {
-      const std::size_t grown = m + 6 * splitting.size();
-      for (auto* a : {&m_s.x, &m_s.y, &m_s.u, &m_s.v, &m_s.d, &m_s.h, &m_area, &m_ax, &m_ay}) a->resize(grown);
-      m_s.volume.resize(grown);
-      const physics::ShallowParticlesView p = particles_view();
-      for (std::size_t k = 0; k < splitting.size(); ++k) physics::shallow_split(p, splitting[k], static_cast<std::int64_t>(m + 6 * k));
+      resize_particles(m + 6 * splitting.size());
+      const physics::ShallowParticlesView grown = particles_view();
+      for (std::size_t k = 0; k < splitting.size(); ++k) physics::shallow_split(grown, splitting[k], static_cast<std::int64_t>(m + 6 * k));
     }
     m_splits += splits;
     m_merges += merges;
@@ -465,7 +429,7 @@ private:
     // The splat's reach per neighbour cell, 2 max splat_h of its particles, so that a DEM cell visits
     // only the neighbour cells whose particles can reach it.
     std::vector<float> bin_reach(m_start.size() - 1, 0.0f);
-    float h_top = m_splat_h;
+    float h_top = m_k.splat_h;
     for (std::size_t b = 0; b < bin_reach.size(); ++b)
       for (std::uint32_t j = m_start[b]; j < m_start[b + 1]; ++j) bin_reach[b] = std::max(bin_reach[b], 2.0f * splat_h(j));
     for (float r : bin_reach) h_top = std::max(h_top, 0.5f * r);
@@ -475,13 +439,13 @@ private:
     for (std::int64_t c = 0; c < cells; ++c) {
       if (!m_valid.data[c]) continue;
       double vol = 0, mom = 0;
-      physics::shallow_splat_cell(p, nb, t, m_eta.data(), norm.data(), bin_reach.data(), m_splat_h, 2.0f * h_top, c, vol, mom);
+      physics::shallow_splat_cell(p, nb, t, m_eta.data(), norm.data(), bin_reach.data(), m_k.splat_h, 2.0f * h_top, c, vol, mom);
       m_speed_map.data[c] = vol > 0 ? static_cast<float>(mom / vol) : 0.0f;
-      m_depth_map.data[c] = static_cast<float>(vol / m_cell_area);
+      m_depth_map.data[c] = static_cast<float>(vol / m_k.cell_area);
     }
   }
   /// The splat's smoothing length of particle i [m]: its own h, at least the DEM cell's reach.
-  [[nodiscard]] float splat_h(std::int64_t i) const { return std::max(m_s.h[i], m_splat_h); }
+  [[nodiscard]] float splat_h(std::int64_t i) const { return std::max(m_s.h[i], m_k.splat_h); }
   /// The surfaces eta = d + b of the particles where they are now (after a step's drift).
   void refresh_surfaces() {
     m_eta.resize(m_s.size());
@@ -495,9 +459,8 @@ private:
   core::Grid<float> m_bed;  ///< [m] elevations, nodata filled (sph::bed_elevations at datum 0)
   std::vector<float> m_manning;
   ShallowConfig m_config;
-  physics::ShallowParams m_p{};
-  float m_cell_area = 1, m_resolution = 1, m_h_max = 1, m_splat_h = 1;
-  VolumeCount m_birth_volume = 1;
+  const SolverConstants m_k;
+  const physics::ShallowParams m_p;  ///< m_k.params
 
   Particles m_s;
   std::vector<float> m_area, m_eta, m_ax, m_ay;
@@ -508,12 +471,9 @@ private:
   bool m_maps_fresh = false;  ///< the maps belong to the particles as they are
   bool m_cover_fresh = false;  ///< m_cover_owner belongs to the particles as they are
   std::vector<std::uint32_t> m_cover_owner;  ///< per DEM cell: the particle whose footprint takes its rain, or k_no_particle
-  float m_separating_share = 0.3f;  ///< of alpha, for pairs moving apart
   float m_nb_size = 1;
   float m_h_top = 1;  ///< the largest h of the last depth pass [m]
   std::vector<float> m_cell_h;  ///< the largest h per neighbour cell [m]
-  float m_width = 1, m_height = 1;  ///< of the domain [m]
-  float m_lattice_norm = 1;  ///< 1 / sum_j W on the square lattice at this smoothing ratio: a lattice has its depth exactly
   core::Grid<std::uint8_t> m_near_nodata_wall;  ///< cells within reach of a closed nodata cell
   int m_nbx = 1, m_nby = 1;
 

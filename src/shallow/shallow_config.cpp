@@ -2,6 +2,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "physics/shallow_passes.hpp"
 #include "shallow/shallow_solver.hpp"
 
 namespace rainflood::shallow {
@@ -64,7 +65,42 @@ SolverConstants solver_constants(const terrain::Terrain& t, const ShallowConfig&
   k.width = p.cell_dx * static_cast<float>(p.nx);
   k.height = p.cell_dy * static_cast<float>(p.ny);
   k.lattice_norm = static_cast<float>(1.0 / square_lattice_sum(c.smoothing_ratio));
+  k.h_birth = std::clamp(p.smoothing_ratio * std::sqrt(k.cell_area), p.h_min, k.h_max);
   return k;
+}
+
+NeighbourCells neighbour_cells_for(float h_top, const SolverConstants& k) {
+  NeighbourCells c;
+  c.size = std::max({1.25f * h_top, k.splat_h, k.params.h_min});
+  c.size = std::min(std::max(c.size, k.splat_h), std::max(k.h_max, k.splat_h));
+  c.nx = std::max(1, static_cast<int>(std::ceil(k.width / c.size)));
+  c.ny = std::max(1, static_cast<int>(std::ceil(k.height / c.size)));
+  return c;
+}
+
+Particles prepared_particles(const Particles& in, const SolverConstants& k) {
+  Particles out;
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    out.push(in.x[i], in.y[i], in.volume[i], in.u[i], in.v[i]);
+    out.d.back() = i < in.d.size() && in.d[i] > 0 ? in.d[i] : static_cast<float>(in.volume[i]) * physics::k_volume_unit_f / k.cell_area;
+    out.h.back() = i < in.h.size() && in.h[i] > 0 ? std::clamp(in.h[i], k.params.h_min, k.h_max) : k.h_birth;
+  }
+  return out;
+}
+
+std::string particle_cap_message(double time_s, double resolution_m) {
+  std::ostringstream msg;
+  msg << "shallow-water SPH: at t = " << time_s << " s a particle would hold more than "
+      << static_cast<double>(physics::k_particle_volume_cap) * physics::k_volume_unit_m3
+      << " m3, the most its 64-bit volume count keeps; expected a finer shallow.resolution_m (now " << resolution_m << " m)";
+  return msg.str();
+}
+
+std::string non_finite_message(double time_s, double dt_s) {
+  std::ostringstream msg;
+  msg << "shallow-water SPH: a non-finite velocity or position at t = " << time_s << " s (dt = " << dt_s
+      << " s); expected a stable step: lower shallow.cfl";
+  return msg.str();
 }
 
 core::Grid<std::uint8_t> near_nodata_walls(const core::Grid<std::uint8_t>& valid, bool nodata_open, float h_max, float dx, float dy) {

@@ -128,9 +128,25 @@ struct SolverConstants {
   float splat_h = 1;           ///< the depth map's smallest smoothing length (0.6 of the larger cell side)
   float width = 1, height = 1; ///< of the domain
   float lattice_norm = 1;      ///< 1 / sum of W over the square lattice: a lattice has its depth exactly
+  float h_birth = 1;           ///< the smoothing length a new particle starts with: eta sqrt(cell area), within [h_min, h_max]
   physics::VolumeCount birth_volume = 1;  ///< the smallest particle a dry cell gives birth to [counts]
 };
 SolverConstants solver_constants(const terrain::Terrain& t, const ShallowConfig& c);
+/// The neighbour grid's square cells for a largest smoothing length h_top [m]: at least 1.25 h_top (so
+/// 2h fits two cells) and the splat's h, at most h_max (or the splat's h).
+struct NeighbourCells {
+  float size = 1;  ///< [m]
+  int nx = 1, ny = 1;
+};
+NeighbourCells neighbour_cells_for(float h_top, const SolverConstants& k);
+
+/// Particles as the solvers take them in: d = V / cell area and h = h_birth where the input has none
+/// (0), h within [h_min, h_max].
+Particles prepared_particles(const Particles& in, const SolverConstants& k);
+/// The one-line error of a particle that would pass the volume cap (physics::k_particle_volume_cap).
+std::string particle_cap_message(double time_s, double resolution_m);
+/// The one-line error of a non-finite velocity or position after a step of dt_s.
+std::string non_finite_message(double time_s, double dt_s);
 /// 1 for every DEM cell within a kernel's reach (2 h_max) of a closed nodata cell; all 0 when nodata is open.
 core::Grid<std::uint8_t> near_nodata_walls(const core::Grid<std::uint8_t>& valid, bool nodata_open, float h_max, float dx, float dy);
 /// Bytes per particle of the CPU backend (arrays, sort buffers, neighbour grid share).
