@@ -201,15 +201,7 @@ void set_up_sph3d(RunSetup& setup, backends::Backend backend, std::unique_ptr<ra
 void set_up_shallow(RunSetup& setup, backends::Backend backend, std::unique_ptr<rain::RainModel> rain_model, double budget) {
   const scenario::Scenario& sc = setup.scenario;
   const terrain::Terrain& terrain = setup.dem->terrain;
-  shallow::ShallowConfig c;
-  c.manning_n = sc.manning_n;
-  c.cfl = sc.sw_cfl;
-  c.resolution_m = sc.sw_resolution_m;
-  c.birth_depth_m = sc.sw_birth_depth_m;
-  c.smoothing_ratio = sc.sw_smoothing_ratio;
-  c.viscosity_alpha = sc.sw_viscosity_alpha;
-  c.edges_open = sc.edges == "open";
-  c.nodata_open = sc.nodata == "open";
+  const shallow::ShallowConfig c = shallow::config_of(sc);
   const shallow::MemoryEstimate need = shallow::estimate_memory(terrain.nx(), terrain.ny(), terrain.dx, terrain.dy, c.resolution_m);
   if (need.bytes > budget)
     throw ConfigError(fmt::format("shallow.resolution_m = {} m: up to {:.3g} particles (every cell wet) need {} of host memory and {} "
@@ -245,13 +237,7 @@ RunSetup set_up_run(const RunArgs& args) {
     for (float v : f.intensity_m_s.data)
       if (std::isfinite(v)) storm_m3 += static_cast<double>(v) * (f.end_s - f.start_s) * terrain.dx * terrain.dy;
   const double storm_depth_m = storm.gridded() ? 0.0 : storm.uniform.cumulative_depth_m(1e30);
-  rain::RainConfig rc;
-  rc.drop_diameter_mm = sc.drop_diameter_mm;
-  rc.wind_east_m_s = sc.wind_east_m_s;
-  rc.wind_north_m_s = sc.wind_north_m_s;
-  rc.birth_height_m = sc.birth_height_m;
-  rc.site_spacing_m = sc.site_spacing_m;
-  rc.seed = static_cast<std::uint64_t>(sc.seed);
+  const rain::RainConfig rc = rain::config_of(sc);
   std::string& rain_backend = setup.rain_backend;
   rain::RainSetup rain_setup = rain::make_rain_setup(terrain, rc, area);
   const double rain_area_m2 = rain_setup.rain_area_m2();

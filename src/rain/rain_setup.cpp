@@ -84,4 +84,15 @@ RainSetup make_rain_setup(const terrain::Terrain& terrain, const RainConfig& c, 
   return s;
 }
 
+RainConfig config_of(const scenario::Scenario& sc) {
+  RainConfig rc;
+  rc.drop_diameter_mm = sc.drop_diameter_mm;
+  rc.wind_east_m_s = sc.wind_east_m_s;
+  rc.wind_north_m_s = sc.wind_north_m_s;
+  rc.birth_height_m = sc.birth_height_m;
+  rc.site_spacing_m = sc.site_spacing_m;
+  rc.seed = static_cast<std::uint64_t>(sc.seed);
+  return rc;
+}
+
 }  // namespace rainflood::rain

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/grid.hpp"
+#include "scenario/scenario.hpp"
 #include "terrain/terrain.hpp"
 
 namespace rainflood::rain {
@@ -55,5 +56,8 @@ struct RainSetup {
 
 /// Builds the site mesh and the active sites. Throws ConfigError naming the key for bad values.
 RainSetup make_rain_setup(const terrain::Terrain& terrain, const RainConfig& config, const RainArea& area);
+
+/// The drops' settings from a scenario's rain.* keys (drop diameter, wind, birth height, site spacing, seed).
+RainConfig config_of(const scenario::Scenario& sc);
 
 }  // namespace rainflood::rain

@@ -116,6 +116,19 @@ core::Grid<std::uint8_t> near_nodata_walls(const core::Grid<std::uint8_t>& valid
   return near;
 }
 
+ShallowConfig config_of(const scenario::Scenario& sc) {
+  ShallowConfig c;
+  c.manning_n = sc.manning_n;
+  c.cfl = sc.sw_cfl;
+  c.resolution_m = sc.sw_resolution_m;
+  c.birth_depth_m = sc.sw_birth_depth_m;
+  c.smoothing_ratio = sc.sw_smoothing_ratio;
+  c.viscosity_alpha = sc.sw_viscosity_alpha;
+  c.edges_open = sc.edges == "open";
+  c.nodata_open = sc.nodata == "open";
+  return c;
+}
+
 MemoryEstimate estimate_memory(int nx, int ny, double dx, double dy, double resolution_m) {
   MemoryEstimate e;
   e.resolution_m = resolution_m > 0 ? resolution_m : std::sqrt(dx * dy);

@@ -11,6 +11,7 @@
 #include "core/grid.hpp"
 #include "physics/shallow_particle.hpp"
 #include "physics/volume_units.hpp"
+#include "scenario/scenario.hpp"
 #include "sph/solver.hpp"
 #include "terrain/terrain.hpp"
 
@@ -117,6 +118,9 @@ MemoryEstimate estimate_memory(int nx, int ny, double dx, double dy, double reso
 
 /// @throws ConfigError naming the shallow.* key of a value out of range
 void validate(const ShallowConfig& c);
+
+/// The engine's settings from a scenario's shallow.*, sph.manning_n, sph.edges and sph.nodata keys.
+ShallowConfig config_of(const scenario::Scenario& sc);
 
 /// The constants both backends derive from the terrain and the configuration (lengths in m).
 struct SolverConstants {

@@ -119,22 +119,13 @@ int run(const Options& o) {
 
   rain::Storm storm;
   storm.uniform = rain::Hyetograph::constant(o.rain_mm_h, 0.0, o.rain_hours * 3600.0);
-  rain::RainConfig rc;
-  rc.drop_diameter_mm = sc.drop_diameter_mm;
-  rc.birth_height_m = sc.birth_height_m;
-  rc.site_spacing_m = sc.site_spacing_m;
-  rc.seed = static_cast<std::uint64_t>(sc.seed);
+  const rain::RainConfig rc = rain::config_of(sc);
   std::string rain_backend, flow_backend;
   auto rain_model = backends::make_rain_model(backend, rain::make_rain_setup(t, rc, rain::RainArea{}), storm, terrain::dry_surface(t),
                                               static_cast<float>(t.dx), static_cast<float>(t.dy), rain_backend);
-  shallow::ShallowConfig c;
+  shallow::ShallowConfig c = shallow::config_of(sc);
   c.manning_n = o.manning_n;
-  c.cfl = sc.sw_cfl;
-  c.resolution_m = sc.sw_resolution_m;
-  c.birth_depth_m = sc.sw_birth_depth_m;
-  c.smoothing_ratio = sc.sw_smoothing_ratio;
-  c.viscosity_alpha = sc.sw_viscosity_alpha;
-  c.edges_open = false;
+  c.edges_open = false;  // the peers' scenario: closed edges and nodata
   c.nodata_open = false;
   auto solver = backends::make_shallow_solver(backend, t, c, flow_backend);
   auto engine = pipeline::make_shallow_engine(t, std::move(rain_model), std::move(solver), {});
