@@ -183,9 +183,9 @@ __global__ void split_kernel(physics::ShallowParticlesView p, const std::uint32_
   }
 }
 
-__global__ void stable_dt_kernel(physics::ShallowParticlesView p, float g, float cfl, StepStats* stats) {
-  RAINFLOOD_GRID_STRIDE(i, p.n)
-  atomicMin(&stats->dt_bits, physics::ordered_bits(physics::particle_dt(p.h[i], p.u[i], p.v[i], p.d[i], p.ax[i], p.ay[i], g, cfl)));
+__global__ void stable_dt_kernel(physics::ShallowParticlesView p, physics::ShallowTerrainView t, physics::ShallowParams prm, float cfl,
+                                 StepStats* stats) {
+  RAINFLOOD_GRID_STRIDE(i, p.n) atomicMin(&stats->dt_bits, physics::ordered_bits(physics::shallow_particle_dt(p, t, prm, cfl, i)));
 }
 
 // --- surfaces, footprints, rain ---------------------------------------------------------------------
@@ -364,7 +364,7 @@ public:
     StepStats s{};
     s.dt_bits = physics::ordered_bits(std::numeric_limits<float>::infinity());
     RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(m_stats.get(), &s, sizeof s, cudaMemcpyHostToDevice, m_stream));
-    stable_dt_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(view(), m_p.gravity, static_cast<float>(m_config.cfl), m_stats.get());
+    stable_dt_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(view(), terrain_view(), m_p, static_cast<float>(m_config.cfl), m_stats.get());
     RAINFLOOD_CUDA_CHECK_LAUNCH("stable_dt_kernel");
     s = read_stats();
     const float dt = physics::from_ordered_bits(s.dt_bits);
@@ -588,6 +588,7 @@ private:
     m_cover_fresh = false;  // the owners are particle indices, which the sort permutes
     const shallow::NeighbourCells cells_now = neighbour_cells_for(m_h_sort, m_k);
     m_nb_size = cells_now.size;
+    m_h_hi = cells_now.h_hi;
     m_nbx = cells_now.nx;
     m_nby = cells_now.ny;
     const std::int64_t cells = static_cast<std::int64_t>(m_nbx) * m_nby;
@@ -620,7 +621,7 @@ private:
     sort_and_bin();
     StepStats s{};
     RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(m_stats.get(), &s, sizeof s, cudaMemcpyHostToDevice, m_stream));
-    const physics::ShallowPassParams pp{m_k.lattice_norm, m_k.separating_share, m_nb_size, 0.0f};
+    const physics::ShallowPassParams pp{m_k.lattice_norm, m_k.separating_share, m_h_hi, 0.0f};
     depth_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(view(), neighbours(), terrain_view(), m_p, pp);
     RAINFLOOD_CUDA_CHECK_LAUNCH("depth_kernel");
     cell_h_kernel<<<blocks_for(m_nb_cells), k_block, 0, m_stream>>>(m_a.h.get(), m_start.get(), m_nb_cells, m_cell_h.get(), m_stats.get());
@@ -740,6 +741,7 @@ private:
   DeviceBuffer<StepStats> m_stats;
 
   float m_nb_size = 1;
+  float m_h_hi = 1;  ///< the largest h of the depth pass [m] (NeighbourCells::h_hi)
   int m_nbx = 1, m_nby = 1;
   std::int64_t m_nb_cells = 1;
   DeviceBuffer<std::uint32_t> m_start, m_counts;

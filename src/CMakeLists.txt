@@ -33,4 +33,6 @@ target_compile_definitions(rainflood_core PUBLIC RAINFLOOD_HAS_CUDA=$<BOOL:${RAI
 target_link_libraries(rainflood_core PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen PRIVATE rainflood_warnings)
 # The per-drop physics must round the same way on the CPU and the GPU (tests/rain/rain_parity_test.cpp):
 # no fused multiply-add contraction in the core either.
-target_compile_options(rainflood_core PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
+# sqrtf and friends set no errno (nothing reads it): the compiler then emits the bare instruction instead
+# of a branch to libm on every call, with the same results.
+target_compile_options(rainflood_core PUBLIC $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off -fno-math-errno>)

@@ -46,6 +46,26 @@ RAINFLOOD_HD inline float wendland2d_grad_factor(float r2, float h) {
   return 5.0f * 0.557042300f * inv_h2 * inv_h2 * a * a * a;
 }
 
+/// wendland2d with 1 / h^2 given [1/m^2] (h fixed over a loop of pairs).
+RAINFLOOD_HD inline float wendland2d_inv(float r2, float inv_h2) {
+  const float q2 = r2 * inv_h2;
+  if (q2 >= 4.0f) return 0.0f;
+  const float q = sqrtf(q2);
+  const float a = 1.0f - 0.5f * q;
+  const float a2 = a * a;
+  return 0.557042300f * inv_h2 * a2 * a2 * (2.0f * q + 1.0f);
+}
+
+/// wendland2d_grad_factor from the distance r [m] and 1 / h [1/m]: one square root per pair, shared
+/// by the pair's three kernels.
+RAINFLOOD_HD inline float wendland2d_grad_factor_r(float r, float inv_h) {
+  const float q = r * inv_h;
+  if (q >= 2.0f) return 0.0f;
+  const float a = 1.0f - 0.5f * q;
+  const float inv_h2 = inv_h * inv_h;
+  return 5.0f * 0.557042300f * inv_h2 * inv_h2 * a * a * a;
+}
+
 /// One fixed-point update of h (Vacondio, Rogers & Stansby 2012): h = eta sqrt(V / d), clamped.
 RAINFLOOD_HD inline float smoothing_length_for(float volume, float depth, float eta, float h_lo, float h_hi) {
   float h = depth > 0.0f ? eta * sqrtf(volume / depth) : h_hi;
@@ -53,24 +73,32 @@ RAINFLOOD_HD inline float smoothing_length_for(float volume, float depth, float 
   return h > h_hi ? h_hi : h;
 }
 
-/// The variational (symmetric) pressure term of a pair, p = g d^2 / 2 per column: the acceleration of i
-/// is -F (x_j - x_i) with F = g V_j (F_W(h_i) + F_W(h_j)) / 2 [1/s^2] (repulsive; momentum conserving).
-RAINFLOOD_HD inline float shallow_pressure_pair(float g, float volume_j, float r2, float h_i, float h_j) {
-  return 0.5f * g * volume_j * (wendland2d_grad_factor(r2, h_i) + wendland2d_grad_factor(r2, h_j));
-}
+/// One side of a pair: smoothing length h [m], its inverse [1/m], depth d [m] and wave speed
+/// c = sqrt(g d) [m/s], each taken once per particle.
+struct PairSide {
+  float h, inv_h, d, c;
+};
+RAINFLOOD_HD inline PairSide pair_side(float h, float d, float g) { return {h, 1.0f / h, d, sqrtf(g * (d > 0.0f ? d : 0.0f))}; }
 
-/// Monaghan's artificial viscosity between particles i and j, in its depth-integrated form:
-/// the acceleration of i [m/s^2] is -V_j Pi_ij grad_i W(h_ij); returned as Pi_ij [m/s^2]. Pairs moving
-/// apart take separating_share of alpha (0: Monaghan's original, approaching pairs only).
-/// rx, ry = x_j - x_i; du, dv = u_j - u_i.
-RAINFLOOD_HD inline float artificial_viscosity(float alpha, float g, float rx, float ry, float r2, float du, float dv,
-                                               float d_i, float d_j, float h_ij, float separating_share = 0.0f) {
-  const float approach = du * rx + dv * ry;  // u_ij . x_ij with u_ij = u_i - u_j, x_ij = x_i - x_j: < 0 approaching
-  if (approach >= 0.0f && separating_share <= 0.0f) return 0.0f;
-  const float mu = h_ij * approach / (r2 + 0.01f * h_ij * h_ij);
-  const float c = 0.5f * (sqrtf(g * d_i) + sqrtf(g * d_j));
-  const float d = 0.5f * (d_i + d_j);
-  return -(approach < 0.0f ? alpha : alpha * separating_share) * c * mu / (d > 1e-6f ? d : 1e-6f);
+/// One pair's force factor F [1/s^2]: the acceleration of i is -F (x_j - x_i). It is
+/// - the variational (symmetric) pressure term, p = g d^2 / 2 per column: g V_j (F_W(h_i) + F_W(h_j)) / 2
+///   (repulsive; momentum conserving);
+/// - plus Monaghan's artificial viscosity in its depth-integrated form, V_j Pi_ij F_W(h_ij) with
+///   h_ij = (h_i + h_j) / 2; pairs moving apart take separating_share of alpha (0: Monaghan's original).
+/// r = |x_j - x_i| > 0 and r2 = r^2; approach = (u_j - u_i).(x_j - x_i) [m^2/s], < 0 approaching.
+/// One square root and three divisions per pair: the three kernels share r.
+RAINFLOOD_HD inline float shallow_pair_factor(float g, float alpha, float separating_share, float volume_j, float r, float r2, float approach,
+                                              const PairSide& i, const PairSide& j) {
+  float f = 0.5f * g * volume_j * (wendland2d_grad_factor_r(r, i.inv_h) + wendland2d_grad_factor_r(r, j.inv_h));
+  if (approach < 0.0f || separating_share > 0.0f) {
+    const float hij = 0.5f * (i.h + j.h);
+    const float mu = hij * approach / (r2 + 0.01f * hij * hij);
+    const float c = 0.5f * (i.c + j.c);
+    const float d = 0.5f * (i.d + j.d);
+    const float pi = -(approach < 0.0f ? alpha : alpha * separating_share) * c * mu / (d > 1e-6f ? d : 1e-6f);
+    f += volume_j * pi * wendland2d_grad_factor_r(r, 1.0f / hij);
+  }
+  return f;
 }
 
 /// Point-implicit Manning friction: u <- u / (1 + dt g n^2 |u| / d^(4/3)). Unconditionally stable,
@@ -84,15 +112,32 @@ RAINFLOOD_HD inline void manning_friction(float& u, float& v, float dt, float g,
   v /= k;
 }
 
-/// The largest stable step of one particle [s]: CFL on the wave speed, and the acceleration bound.
-RAINFLOOD_HD inline float particle_dt(float h, float u, float v, float depth, float ax, float ay, float g, float cfl) {
+/// The largest stable step of one particle [s]: CFL on the wave speed and on the speed the step
+/// itself reaches (travel within cfl h). Without friction that speed is |u| + dt |a|, and dt solves
+/// dt (c + |u| + dt |a|) = cfl h (about the usual 0.5 sqrt(h / |a|) where u and c vanish). With
+/// point-implicit Manning friction (manning_friction) the kick is damped in the same step, to
+/// s / (1 + dt g n^2 s / d^(4/3)) for a kicked speed s: a film on a steep bed, whose |a| is large
+/// but whose speed stays near the friction's, takes the step that speed allows. n [s/m^(1/3)] and
+/// depth_min [m] are manning_friction's.
+RAINFLOOD_HD inline float particle_dt(float h, float u, float v, float depth, float ax, float ay, float g, float cfl, float n,
+                                      float depth_min) {
   const float c = sqrtf(g * (depth > 0.0f ? depth : 0.0f));
   const float speed = sqrtf(u * u + v * v);
-  float dt = cfl * h / (c + speed + 1e-6f);
+  const float travel = cfl * h;  // [m] that a wave or the particle may cover in one step
+  float dt = travel / (c + speed + 1e-6f);
   const float a = sqrtf(ax * ax + ay * ay);
   if (a > 0.0f) {
-    const float da = 0.5f * sqrtf(h / a);
-    dt = da < dt ? da : dt;
+    const float b = c + speed;
+    const float dt_kick = 2.0f * travel / (b + sqrtf(b * b + 4.0f * a * travel));
+    float dt_friction = 0.0f;
+    if (n > 0.0f) {
+      const float d = depth > depth_min ? depth : depth_min;
+      const float kicked = speed + dt * a;  // the most the kick of a step dt can give
+      const float damped = kicked / (1.0f + dt * g * n * n * kicked / (d * cbrtf(d)));
+      dt_friction = travel / (c + (damped > speed ? damped : speed) + 1e-6f);  // <= dt: safe for that dt
+    }
+    const float bound = dt_kick > dt_friction ? dt_kick : dt_friction;
+    dt = bound < dt ? bound : dt;
   }
   return dt;
 }

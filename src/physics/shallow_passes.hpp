@@ -173,7 +173,7 @@ RAINFLOOD_HD inline ShallowMirrors mirrors_for(const ShallowTerrainView& t, cons
 struct ShallowPassParams {
   float lattice_norm;        ///< 1 / sum of W over the square lattice at this smoothing ratio
   float separating_share;    ///< of alpha, for pairs moving apart
-  float h_hi;                ///< the largest h the neighbour grid searches [m] (its cell size)
+  float h_hi;                ///< the largest h of the depth pass [m] (NeighbourCells::h_hi)
   float h_top;               ///< the largest h of the depth pass [m] (the force pass's reach)
 };
 
@@ -200,13 +200,14 @@ RAINFLOOD_HD inline float shallow_depth_sum(const ShallowParticlesView& p, const
                                             float lattice_norm, float xi, float yi, float h) {
   const float reach = 2.0f * h;
   const ShallowMirrors mirror = mirrors_for(t, nb, xi, yi, reach);
+  const float inv_h2 = 1.0f / (h * h);
   float sum = 0;
   nb.for_near(xi, yi, reach, [&](std::uint32_t j) {
     const float xj = p.x[j], yj = p.y[j];
-    const float vj = p.volume_m3(j);
     auto add = [&](float px, float py) {
       const float rx = px - xi, ry = py - yi;
-      sum += vj * wendland2d(rx * rx + ry * ry, h);
+      const float w = wendland2d_inv(rx * rx + ry * ry, inv_h2);
+      if (w > 0.0f) sum += p.volume_m3(j) * w;
     };
     add(xj, yj);
     if (!mirror.any()) return;
@@ -296,18 +297,17 @@ RAINFLOOD_HD inline void shallow_force(const ShallowParticlesView& p, const Shal
   const float g = prm.gravity, alpha = prm.viscosity_alpha, separating = pp.separating_share;
   const float xi = p.x[i], yi = p.y[i], ui = p.u[i], vi = p.v[i];
   const float hi = p.h[i], di = p.d[i];
+  const PairSide side_i = pair_side(hi, di, g);
   float ax = 0, ay = 0;
   const float reach = 2.0f * max_f(hi, pp.h_top);
   auto neighbour = [&](float xj, float yj, float uj, float vj, std::uint32_t j) {
     const float rx = xj - xi, ry = yj - yi;
     const float r2 = rx * rx + ry * ry;
-    if (r2 <= 0.0f) return;
-    const float vol = p.volume_m3(j);
     const float hj = p.h[j];
-    const float hij = 0.5f * (hi + hj);
-    float f = shallow_pressure_pair(g, vol, r2, hi, hj);
-    const float pi = artificial_viscosity(alpha, g, rx, ry, r2, uj - ui, vj - vi, di, p.d[j], hij, separating);
-    if (pi != 0.0f) f += vol * pi * wendland2d_grad_factor(r2, hij);
+    const float reach_ij = 2.0f * max_f(hi, hj);  // every term of the pair vanishes beyond it
+    if (r2 <= 0.0f || r2 >= reach_ij * reach_ij) return;
+    const float approach = (uj - ui) * rx + (vj - vi) * ry;
+    const float f = shallow_pair_factor(g, alpha, separating, p.volume_m3(j), sqrtf(r2), r2, approach, side_i, pair_side(hj, p.d[j], g));
     ax -= f * rx;
     ay -= f * ry;
   };
@@ -325,6 +325,13 @@ RAINFLOOD_HD inline void shallow_force(const ShallowParticlesView& p, const Shal
   smoothed_bed_gradient(t, xi, yi, hi, gx, gy);
   p.ax[i] = ax - g * gx;
   p.ay[i] = ay - g * gy;
+}
+
+/// particle_dt of particle i [s], with the Manning n of the DEM cell it stands on.
+RAINFLOOD_HD inline float shallow_particle_dt(const ShallowParticlesView& p, const ShallowTerrainView& t, const ShallowParams& prm, float cfl,
+                                              std::int64_t i) {
+  const float n = t.manning ? t.manning[t.cell_of(p.x[i], p.y[i])] : prm.manning_n;
+  return particle_dt(p.h[i], p.u[i], p.v[i], p.d[i], p.ax[i], p.ay[i], prm.gravity, cfl, n, prm.friction_depth_min);
 }
 
 /// What the kick and drift did to a particle.
