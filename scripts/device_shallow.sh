@@ -26,11 +26,12 @@ limit=${STAGE_TIMEOUT:-400}
 rain_dt=${RAIN_DT:-1}
 nvidia-smi --query-gpu=name,memory.total,driver_version,clocks.sm,clocks.max.sm --format=csv | tee "$out/gpu.txt"
 git -C "$root" rev-parse --short HEAD 2>/dev/null | tee "$out/commit.txt"
+# Warnings stay warnings here (g++ 13 there, 12 in CI): a new one must not cost the call; they are counted.
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DRAINFLOOD_WITH_GIS=OFF -DRAINFLOOD_WITH_CUDA=ON \
-      -DRAINFLOOD_WARNINGS_AS_ERRORS=ON > "$out/configure.log" 2>&1 || { tail -40 "$out/configure.log"; exit 1; }
+      > "$out/configure.log" 2>&1 || { tail -40 "$out/configure.log"; exit 1; }
 cmake --build "$build" -j "$(nproc)" --target shallow_gpu_tests shallow_bench shallow_dem_run > "$out/build.log" 2>&1 \
   || { grep -E "error|Error" -A3 "$out/build.log" | head -60; exit 1; }
-echo "== build ok"
+echo "== build ok, $(grep -c 'warning' "$out/build.log") warning lines (build.log)"
 run_dem=("$build/tests/bench/shallow_dem_run" --rain-dt-s "$rain_dt")
 
 # Seconds a stage may take: STAGE_TIMEOUT, and no later than 15 s before the deadline.

@@ -29,7 +29,7 @@ struct ShallowConfig {
   double birth_depth_m = 0.001;       ///< a dry cell's rain becomes a particle at this depth over the cell
   double friction_depth_min_m = 1e-4; ///< the friction's depth is at least this
   double split_area = 3.0;            ///< split a particle whose area V/d exceeds this x resolution^2
-  double merge_area = 0.375;           ///< merge a particle whose area falls below this x resolution^2
+  double merge_area = 0.2;            ///< merge a particle whose area falls below this x resolution^2
   bool edges_open = true;             ///< domain edges: outflow (true) or walls
   bool nodata_open = true;            ///< nodata cells: outflow (true) or walls
 };

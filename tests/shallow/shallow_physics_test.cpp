@@ -119,10 +119,7 @@ TEST(ShallowDamBreak, RitterOnADryBed) {
               static_cast<long long>(s->merges()), front, exact_front, l1);
   EXPECT_EQ(s->held() + s->outflow(), start);
   EXPECT_LT(l1, 0.05);
-  // 3 h of a particle born in a cell (h = 1.3 x 0.5 m): the front is where the splat of the thin tip's
-  // particles, whose h grows towards h_max = 2.6 x 0.5 m, falls below 5 mm. Measured: 143.0 m, 1.8 m
-  // short (merging below 0.375 cells; 143.5 m when particles merged only below 0.2 cells).
-  EXPECT_LT(std::fabs(front - exact_front), 3 * 1.3 * 0.5) << "the front within 3 h of Ritter's";
+  EXPECT_LT(std::fabs(front - exact_front), 2 * 1.3 * 0.5) << "the front within 2 h of Ritter's";
 }
 
 TEST(ShallowDamBreak, CylindricalSpreadsEvenlyInEveryDirection) {
