@@ -588,7 +588,6 @@ private:
     m_cover_fresh = false;  // the owners are particle indices, which the sort permutes
     const shallow::NeighbourCells cells_now = neighbour_cells_for(m_h_sort, m_k);
     m_nb_size = cells_now.size;
-    m_h_hi = cells_now.h_hi;
     m_nbx = cells_now.nx;
     m_nby = cells_now.ny;
     const std::int64_t cells = static_cast<std::int64_t>(m_nbx) * m_nby;
@@ -621,7 +620,7 @@ private:
     sort_and_bin();
     StepStats s{};
     RAINFLOOD_CUDA_CHECK(cudaMemcpyAsync(m_stats.get(), &s, sizeof s, cudaMemcpyHostToDevice, m_stream));
-    const physics::ShallowPassParams pp{m_k.lattice_norm, m_k.separating_share, m_h_hi, 0.0f};
+    const physics::ShallowPassParams pp{m_k.lattice_norm, m_k.separating_share, m_nb_size, 0.0f};
     depth_kernel<<<blocks_for(m_n), k_block, 0, m_stream>>>(view(), neighbours(), terrain_view(), m_p, pp);
     RAINFLOOD_CUDA_CHECK_LAUNCH("depth_kernel");
     cell_h_kernel<<<blocks_for(m_nb_cells), k_block, 0, m_stream>>>(m_a.h.get(), m_start.get(), m_nb_cells, m_cell_h.get(), m_stats.get());
@@ -741,7 +740,6 @@ private:
   DeviceBuffer<StepStats> m_stats;
 
   float m_nb_size = 1;
-  float m_h_hi = 1;  ///< the largest h of the depth pass [m] (NeighbourCells::h_hi)
   int m_nbx = 1, m_nby = 1;
   std::int64_t m_nb_cells = 1;
   DeviceBuffer<std::uint32_t> m_start, m_counts;

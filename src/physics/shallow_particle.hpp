@@ -26,9 +26,8 @@ struct ShallowParams {
   bool nodata_open;         ///< nodata cells: true = outflow, false = walls
 };
 
-/// Wendland C2 kernel in 2D, support 2h: W = 7 / (4 pi h^2) (1 - q/2)^4 (2q + 1), q = r / h.
-RAINFLOOD_HD inline float wendland2d(float r2, float h) {
-  const float inv_h2 = 1.0f / (h * h);
+/// The Wendland C2 kernel with 1 / h^2 given [1/m^2] (h fixed over a loop of pairs).
+RAINFLOOD_HD inline float wendland2d_inv(float r2, float inv_h2) {
   const float q2 = r2 * inv_h2;
   if (q2 >= 4.0f) return 0.0f;
   const float q = sqrtf(q2);
@@ -37,6 +36,9 @@ RAINFLOOD_HD inline float wendland2d(float r2, float h) {
   return 0.557042300f * inv_h2 * a2 * a2 * (2.0f * q + 1.0f);  // 7 / (4 pi) = 0.5570423
 }
 
+/// Wendland C2 kernel in 2D, support 2h: W = 7 / (4 pi h^2) (1 - q/2)^4 (2q + 1), q = r / h.
+RAINFLOOD_HD inline float wendland2d(float r2, float h) { return wendland2d_inv(r2, 1.0f / (h * h)); }
+
 /// F(r) with grad_i W(x_i - x_j, h) = F (x_j - x_i) [1/m^4]: F = 5 alpha_D (1 - q/2)^3 / h^2 >= 0.
 RAINFLOOD_HD inline float wendland2d_grad_factor(float r2, float h) {
   const float inv_h2 = 1.0f / (h * h);
@@ -44,16 +46,6 @@ RAINFLOOD_HD inline float wendland2d_grad_factor(float r2, float h) {
   if (q2 >= 4.0f) return 0.0f;
   const float a = 1.0f - 0.5f * sqrtf(q2);
   return 5.0f * 0.557042300f * inv_h2 * inv_h2 * a * a * a;
-}
-
-/// wendland2d with 1 / h^2 given [1/m^2] (h fixed over a loop of pairs).
-RAINFLOOD_HD inline float wendland2d_inv(float r2, float inv_h2) {
-  const float q2 = r2 * inv_h2;
-  if (q2 >= 4.0f) return 0.0f;
-  const float q = sqrtf(q2);
-  const float a = 1.0f - 0.5f * q;
-  const float a2 = a * a;
-  return 0.557042300f * inv_h2 * a2 * a2 * (2.0f * q + 1.0f);
 }
 
 /// wendland2d_grad_factor from the distance r [m] and 1 / h [1/m]: one square root per pair, shared

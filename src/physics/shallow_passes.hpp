@@ -173,7 +173,7 @@ RAINFLOOD_HD inline ShallowMirrors mirrors_for(const ShallowTerrainView& t, cons
 struct ShallowPassParams {
   float lattice_norm;        ///< 1 / sum of W over the square lattice at this smoothing ratio
   float separating_share;    ///< of alpha, for pairs moving apart
-  float h_hi;                ///< the largest h of the depth pass [m] (NeighbourCells::h_hi)
+  float h_hi;                ///< the largest h the neighbour grid searches [m] (its cell size)
   float h_top;               ///< the largest h of the depth pass [m] (the force pass's reach)
 };
 

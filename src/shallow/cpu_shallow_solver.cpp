@@ -215,7 +215,7 @@ private:
     return {m_start.data(), m_cell_h.empty() ? nullptr : m_cell_h.data(), m_nb_size, m_nbx, m_nby, m_k.width, m_k.height};
   }
   [[nodiscard]] physics::ShallowPassParams pass_params() const {
-    return {m_k.lattice_norm, m_k.separating_share, m_h_hi, m_h_top};
+    return {m_k.lattice_norm, m_k.separating_share, m_nb_size, m_h_top};
   }
   [[nodiscard]] std::size_t dem_cell(float x, float y) const { return static_cast<std::size_t>(terrain_view().cell_of(x, y)); }
 
@@ -227,7 +227,6 @@ private:
     // Cells at least the largest h (so 2h fits two cells) and the splat's h, with room for h to grow.
     const NeighbourCells cells_now = neighbour_cells_for(h_top, m_k);
     m_nb_size = cells_now.size;
-    m_h_hi = cells_now.h_hi;
     m_nbx = cells_now.nx;
     m_nby = cells_now.ny;
     const std::size_t n = m_s.size();
@@ -271,7 +270,7 @@ private:
     const physics::ShallowParticlesView p = particles_view();
     const physics::ShallowNeighbours nb = neighbours();
     const physics::ShallowTerrainView t = terrain_view();
-    const physics::ShallowPassParams pp = pass_params();  // h grows to at most h_hi this step
+    const physics::ShallowPassParams pp = pass_params();  // h_hi = the cell size: 2h stays inside the cells searched
 #pragma omp parallel for schedule(dynamic, 256)
     for (std::int64_t i = 0; i < n; ++i) physics::shallow_depth(p, nb, t, m_p, pp, i);
     float h_top = 0;
@@ -474,7 +473,6 @@ private:
   bool m_cover_fresh = false;  ///< m_cover_owner belongs to the particles as they are
   std::vector<std::uint32_t> m_cover_owner;  ///< per DEM cell: the particle whose footprint takes its rain, or k_no_particle
   float m_nb_size = 1;
-  float m_h_hi = 1;  ///< the largest h of the depth pass [m] (NeighbourCells::h_hi)
   float m_h_top = 1;  ///< the largest h of the last depth pass [m]
   std::vector<float> m_cell_h;  ///< the largest h per neighbour cell [m]
   core::Grid<std::uint8_t> m_near_nodata_wall;  ///< cells within reach of a closed nodata cell

@@ -71,9 +71,8 @@ SolverConstants solver_constants(const terrain::Terrain& t, const ShallowConfig&
 
 NeighbourCells neighbour_cells_for(float h_top, const SolverConstants& k) {
   NeighbourCells c;
-  c.h_hi = std::max({1.25f * h_top, k.splat_h, k.params.h_min});
-  c.h_hi = std::min(std::max(c.h_hi, k.splat_h), std::max(k.h_max, k.splat_h));
-  c.size = c.h_hi;  // half of it searched fewer particles but more cells: slower on the kettle
+  c.size = std::max({1.25f * h_top, k.splat_h, k.params.h_min});
+  c.size = std::min(std::max(c.size, k.splat_h), std::max(k.h_max, k.splat_h));
   c.nx = std::max(1, static_cast<int>(std::ceil(k.width / c.size)));
   c.ny = std::max(1, static_cast<int>(std::ceil(k.height / c.size)));
   return c;

@@ -136,12 +136,12 @@ struct SolverConstants {
   physics::VolumeCount birth_volume = 1;  ///< the smallest particle a dry cell gives birth to [counts]
 };
 SolverConstants solver_constants(const terrain::Terrain& t, const ShallowConfig& c);
-/// The neighbour grid for a largest smoothing length h_top [m]. The depth pass lets h grow to h_hi: at
-/// least 1.25 h_top and the splat's h, at most h_max (or the splat's h). The square cells are as wide,
-/// so 2h fits two cells.
+/// The neighbour grid's square cells for a largest smoothing length h_top [m]: at least 1.25 h_top (so
+/// 2h fits two cells, and h may grow to the cell size in the depth pass) and the splat's h, at most
+/// h_max (or the splat's h). Cells of half that size searched fewer particles but more cells, and ran
+/// the kettle slower (docs/PERFORMANCE.md).
 struct NeighbourCells {
-  float size = 1;  ///< the cells' side [m]
-  float h_hi = 1;  ///< the largest h of this step's depth pass [m]
+  float size = 1;  ///< [m]
   int nx = 1, ny = 1;
 };
 NeighbourCells neighbour_cells_for(float h_top, const SolverConstants& k);
