@@ -71,6 +71,19 @@ __global__ void drain_volume_kernel(VolumeCount* volume, const std::uint8_t* tak
   atomicAdd(drained, static_cast<unsigned long long>(v));
 }
 
+/// Infiltration: up to limit[c] of a cell's waiting volume.
+__global__ void take_volume_kernel(VolumeCount* volume, const VolumeCount* limit, VolumeCount* taken, std::int64_t cells,
+                                   unsigned long long* sum) {
+  const std::int64_t c = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x;
+  if (c >= cells) return;
+  const VolumeCount v = volume[c];
+  const VolumeCount t = v < limit[c] ? v : limit[c];
+  taken[c] = t;
+  if (t == 0) return;
+  volume[c] = v - t;
+  atomicAdd(sum, static_cast<unsigned long long>(t));
+}
+
 constexpr int k_block = 256;
 
 unsigned grid_for(std::int64_t n) { return static_cast<unsigned>((n + k_block - 1) / k_block); }
@@ -140,11 +153,28 @@ public:
     drain_volume_kernel<<<grid_for(cells), k_block, 0, m_stream>>>(m_volume.get(), m_take.get(), m_taken.get(), cells, min_volume,
                                                                    m_drained_step.get());
     RAINFLOOD_CUDA_CHECK_LAUNCH("drain_volume_kernel");
+    return taken_to_host();
+  }
+
+  core::Grid<VolumeCount> take_volume(const core::Grid<VolumeCount>& limit) override {
+    const std::int64_t cells = static_cast<std::int64_t>(m_nx) * m_ny;
+    m_limit.upload(limit.data, m_stream);
+    m_taken.resize(static_cast<std::size_t>(cells));
+    m_drained_step.resize(1);
+    m_drained_step.zero(m_stream);
+    take_volume_kernel<<<grid_for(cells), k_block, 0, m_stream>>>(m_volume.get(), m_limit.get(), m_taken.get(), cells,
+                                                                  m_drained_step.get());
+    RAINFLOOD_CUDA_CHECK_LAUNCH("take_volume_kernel");
+    return taken_to_host();
+  }
+
+  /// The volume a drain or take kernel moved per cell (m_taken), with its sum booked in drained().
+  core::Grid<VolumeCount> taken_to_host() {
     core::Grid<VolumeCount> out(m_nx, m_ny);
     m_taken.download(out.data, m_stream);
-    std::vector<unsigned long long> drained;
-    m_drained_step.download(drained, m_stream);
-    m_drained += drained[0];
+    std::vector<unsigned long long> sum;
+    m_drained_step.download(sum, m_stream);
+    m_drained += sum[0];
     return out;
   }
 
@@ -275,6 +305,7 @@ private:
   DeviceBuffer<std::uint32_t> m_births;
   DeviceBuffer<std::uint8_t> m_take;
   DeviceBuffer<VolumeCount> m_taken;
+  DeviceBuffer<VolumeCount> m_limit;
   DeviceBuffer<unsigned long long> m_drained_step;
 };
 

@@ -20,6 +20,8 @@ add_library(rainflood_core STATIC
   sph/inflow.cpp
   shallow/shallow_config.cpp
   shallow/cpu_shallow_solver.cpp
+  shallow/cell_take.cpp
+  soil/soil.cpp
   pipeline/coupling.cpp
   pipeline/sph3d_engine.cpp
   pipeline/shallow_engine.cpp

@@ -50,6 +50,7 @@ if(RAINFLOOD_WITH_GIS)
     LIBS rainflood_gis GDAL::GDAL PkgConfig::NETCDF nlohmann_json::nlohmann_json)
   # The rain-on-DEM validation runs 20 min of a storm: 514 s alone on 2 cores, more under ctest -j.
   rainflood_test(cli_tests SOURCES cli/bad_input_test.cpp cli/cli_test.cpp cli/run_test.cpp cli/progress_test.cpp
+    cli/infiltration_cli_test.cpp
     ${PROJECT_SOURCE_DIR}/src/app/progress.cpp
     validation/rain_on_dem_test.cpp validation/fill_spill.cpp $<$<BOOL:${RAINFLOOD_HAS_VIEWER}>:cli/render_cli_test.cpp>
     LIBS rainflood_gis GDAL::GDAL nlohmann_json::nlohmann_json fmt::fmt TIMEOUT 1500)
@@ -101,3 +102,6 @@ rainflood_test(shallow_tests SOURCES shallow/shallow_physics_test.cpp shallow/sh
 # Its CUDA backend against the CPU backend (skipped without a GPU).
 rainflood_test(shallow_gpu_tests SOURCES shallow/shallow_gpu_parity_test.cpp shallow/shallow_scenes.cpp sph/sph_scenes.cpp
                LIBS rainflood_backends)
+
+# Infiltration (src/soil/): Green-Ampt and the constant loss against their analytic answers, on both engines.
+rainflood_test(soil_tests SOURCES soil/infiltration_test.cpp shallow/shallow_scenes.cpp sph/sph_scenes.cpp LIBS rainflood_core)

@@ -9,7 +9,7 @@
 namespace rainflood::app {
 namespace {
 
-constexpr char k_magic[8] = {'R', 'F', 'C', 'K', '0', '0', '0', '3'};
+constexpr char k_magic[8] = {'R', 'F', 'C', 'K', '0', '0', '0', '4'};
 
 class Out {
 public:
@@ -120,6 +120,8 @@ void fields(IO& io, C& c) {
   io.pod(e.shallow_births);
   io.vec(e.shallow_inflow_booked);
   io.grid(e.shallow_surface);
+  io.vec(e.soil.infiltrated);
+  io.vec(e.soil.credit);
   io.vec(c.maps);
   io.pod(c.next_output_s);
   io.pod(c.last_sample_s);

@@ -25,6 +25,7 @@
 #include "gis/netcdf_writer.hpp"
 #include "gis/provenance.hpp"
 #include "gis/roughness_reader.hpp"
+#include "gis/soil_reader.hpp"
 #include "gis/storm_reader.hpp"
 #include "pipeline/coupling.hpp"
 #include "products/flood_products.hpp"
@@ -47,7 +48,7 @@ constexpr const char* k_scenario_as_run = "scenario_as_run.toml";
 constexpr const char* k_checkpoint = "checkpoint.bin";
 constexpr const char* k_balance_header =
     "time_s,rain_in_m3,inflow_in_m3,water_held_m3,outflow_m3,counter_remainder_m3,error_m3,rain_in_flight_m3,"
-    "rain_outside_m3,depth_volume_m3,depth_to_sph_volume_ratio,wet_area_m2,max_depth_m";
+    "rain_outside_m3,depth_volume_m3,depth_to_sph_volume_ratio,wet_area_m2,max_depth_m,infiltrated_m3";
 
 scenario::Scenario build_scenario(const RunArgs& a) {
   scenario::Scenario s;
@@ -138,11 +139,11 @@ std::vector<sph::InflowSource> inflows_of(const scenario::Scenario& s, const ter
 /// One mass_balance.csv row; wet_area [m2] and max_depth [m] are those of the depth map at time t.
 std::string balance_row(double t, const pipeline::WaterBalance& b, double depth_volume, double ratio, double wet_area,
                         double max_depth) {
-  return fmt::format("{:.3f},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.3g},{:.9g},{:.9g},{:.9g},{:.6g},{:.9g},{:.6g}", t,
+  return fmt::format("{:.3f},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.3g},{:.9g},{:.9g},{:.9g},{:.6g},{:.9g},{:.6g},{:.9g}", t,
                      physics::to_m3(b.rain_delivered),
                      physics::to_m3(b.inflow_delivered), physics::to_m3(b.held), physics::to_m3(b.outflow),
                      physics::to_m3(b.matrix_remainder + b.inflow_remainder), b.error_m3(), physics::to_m3(b.rain_in_flight),
-                     physics::to_m3(b.rain_outside), depth_volume, ratio, wet_area, max_depth);
+                     physics::to_m3(b.rain_outside), depth_volume, ratio, wet_area, max_depth, physics::to_m3(b.infiltrated));
 }
 
 /// The paper's 3D SPH (run.engine = "sph3d"): solver, memory check, carpet, coupling and hand-off.
@@ -227,6 +228,11 @@ RunSetup set_up_run(const RunArgs& args) {
   if (!sc.manning_raster.empty())
     setup.dem->terrain.manning_n = gis::read_manning_raster(sc.manning_raster, setup.dem->terrain, sc.manning_n);
   const terrain::Terrain& terrain = setup.dem->terrain;
+  // The soil (infiltration.*), read before anything else is set up: a bad raster or table stops the run here.
+  const soil::SoilSettings soil_settings = soil::settings_of(sc);
+  soil::Soil soil;
+  if (soil_settings.model != soil::LossModel::None)
+    soil = soil::Soil(gis::read_soil(soil_settings, terrain), terrain.valid, terrain.dx * terrain.dy);
 
   // Rain.
   const rain::RainArea area = rain_area_of(sc.area_mask, terrain);
@@ -254,6 +260,10 @@ RunSetup set_up_run(const RunArgs& args) {
   if (sc.output_every_fitted)
     std::cerr << fmt::format("rainflood: run.output_every_s not set: writing every {:g} s (the run's length over ten, at most 600 s)\n",
                              sc.output_every_s);
+  if (soil.active()) {
+    setup.notes.push_back(soil.describe());
+    setup.engine->set_soil(std::move(soil));
+  }
   for (const auto& note : setup.notes) std::cerr << "rainflood: " << note << "\n";
   std::cerr << "rainflood: rain backend " << rain_backend << "; " << setup.engine->name() << " flow backend " << setup.flow_backend
             << "\n";
@@ -280,6 +290,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
       {"depth", "water depth", "m", "sea_floor_depth_below_sea_surface", true},
       {"wse", "water surface elevation", "m", "sea_surface_height_above_geoid", true},
       {"speed", "depth-averaged flow speed", "m s-1", "", true},
+      {"infiltration", "cumulative infiltration into the soil", "m", "", true},
       {"elevation", "terrain elevation", "m", "surface_altitude", false}};
   gis::NetcdfOptions nc_opt;
   nc_opt.run_start_iso8601 = "1970-01-01T00:00:00Z";
@@ -316,8 +327,8 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
     return products::water_state(terrain, run.depth_on_dem(), run.speed_on_dem(), sc.wet_threshold_m);
   };
   auto write_output = [&](double t, const products::WaterState& st) {
-    const auto d = to_input(st.depth), w = to_input(st.wse), v = to_input(st.speed);
-    nc->append(t, {&d, &w, &v});
+    const auto d = to_input(st.depth), w = to_input(st.wse), v = to_input(st.speed), f = to_input(run.infiltration_on_dem());
+    nc->append(t, {&d, &w, &v, &f});
     last_slice = t;
     const pipeline::WaterBalance b = run.balance();
     const double depth_volume = products::volume_under(terrain, st.depth);
@@ -381,6 +392,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   if (interrupted) checkpoint(wall_before + progress.wall_seconds());
   else if (nc->slice_count() == 0 || run.time() > last_slice + 1e-9) write_output(run.time(), current_state());
 
+  const core::Grid<float> infiltration = run.infiltration_on_dem();
   // The maps, as COGs on the input's own grid, each with a QGIS style beside it (QGIS loads "<name>.qml" with "<name>.tif").
   struct Cog {
     const char* file;
@@ -396,7 +408,8 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
       {"arrival_time.tif", &maps.arrival_time, "first time depth exceeded the arrival threshold", "s", ProductStyle::Time},
       {"duration.tif", &maps.duration, "time with depth above the arrival threshold", "s", ProductStyle::Time},
       {"hazard.tif", &maps.hazard, "maximum hazard rating d (v + 0.5)", "m2 s-1", ProductStyle::Hazard},
-      {"final_depth.tif", &maps.final_depth, "water depth at the end of the run", "m", ProductStyle::Depth}};
+      {"final_depth.tif", &maps.final_depth, "water depth at the end of the run", "m", ProductStyle::Depth},
+      {"infiltration.tif", &infiltration, "cumulative infiltration into the soil at the end of the run", "m", ProductStyle::Depth}};
   for (const auto& c : cogs) {
     const core::Grid<float> on_input = to_input(*c.grid);
     gis::write_geotiff(out / c.file, on_input, dem.info.grid, {-9999.0, c.what, c.unit, history});
@@ -418,7 +431,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
                     {"water_held", physics::to_m3(b.held)},                {"outflow", physics::to_m3(b.outflow)},
                     {"counter_remainder", physics::to_m3(b.matrix_remainder + b.inflow_remainder)},
                     {"error", b.error_m3()},                               {"rain_in_flight", physics::to_m3(b.rain_in_flight)},
-                    {"rain_fell_outside", physics::to_m3(b.rain_outside)}};
+                    {"rain_fell_outside", physics::to_m3(b.rain_outside)}, {"infiltrated", physics::to_m3(b.infiltrated)}};
   j["mass_balance_closes"] = b.closes();
   j["depth_to_sph_volume_ratio"] = ratio;
   j["wet_area_m2"] = wet_area;
@@ -432,8 +445,9 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   report_in.balance_rows = rows;
   report_in.balance_header = k_balance_header;
   report_in.summary = j;
+  if (sc.infiltration_model != "none") report_in.infiltration = &infiltration;
   for (const auto& c : cogs) report_in.products.emplace_back(c.file, std::string(c.what) + " [" + c.unit + "], GeoTIFF (COG) with a QGIS style");
-  report_in.products.emplace_back("flood.nc", "depth, water surface and speed over time, CF-NetCDF");
+  report_in.products.emplace_back("flood.nc", "depth, water surface, speed and cumulative infiltration over time, CF-NetCDF");
   report_in.products.emplace_back("mass_balance.csv", "the water balance at every output time");
   report_in.products.emplace_back("summary.json", "the run's totals");
   report_in.products.emplace_back(k_scenario_as_run, "the scenario as run (rainflood run this file to repeat it)");
@@ -444,13 +458,13 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   }
 
   std::cout << fmt::format("run: {:.0f} s simulated in {:.0f} s; rain in {:.4g} m3, inflow {:.4g} m3, water held {:.4g} m3, "
-                           "outflow {:.4g} m3, remainder {:.4g} m3; balance error {:.3g} m3 ({})\n",
+                           "outflow {:.4g} m3, remainder {:.4g} m3, infiltrated {:.4g} m3; balance error {:.3g} m3 ({})\n",
                            run.time(), wall_before + progress.wall_seconds(), physics::to_m3(b.rain_delivered),
                            physics::to_m3(b.inflow_delivered), physics::to_m3(b.held), physics::to_m3(b.outflow),
-                           physics::to_m3(b.matrix_remainder + b.inflow_remainder), b.error_m3(),
+                           physics::to_m3(b.matrix_remainder + b.inflow_remainder), physics::to_m3(b.infiltrated), b.error_m3(),
                            b.closes() ? "closes exactly" : "DOES NOT CLOSE");
   std::cout << fmt::format("run: maps in {}: max_depth.tif, max_speed.tif, time_of_max_depth.tif, arrival_time.tif, duration.tif, "
-                           "hazard.tif, final_depth.tif (each with a QGIS .qml style); flood.nc ({} slices), mass_balance.csv, summary.json, {}\n",
+                           "hazard.tif, final_depth.tif, infiltration.tif (each with a QGIS .qml style); flood.nc ({} slices), mass_balance.csv, summary.json, {}\n",
                            out.string(), nc->slice_count(), k_scenario_as_run);
   std::cout << fmt::format("run: report {} (open it in a browser), with max_depth.png, hazard.png and arrival_time.png\n",
                            report.string());

@@ -165,6 +165,17 @@ fs::path write_run_report(const fs::path& out, const RunReportInput& in) {
                                 threshold),
                     "arrival_time.png", "arrival_time.tif", report::render_quicklook(frame, maps.arrival_time, spec).png});
   }
+  if (in.infiltration) {
+    core::Grid<float> mm = *in.infiltration;
+    for (float& f : mm.data) f *= 1000.0f;
+    const double top = report::nice_ceiling(std::max(1.0, finite_range(mm).second));
+    report::QuicklookSpec spec{"Cumulative infiltration", "mm", 1.0, 0.0, report::scaled(report::depth_ramp(), 0, top), {}};
+    pics.push_back({spec.title,
+                    fmt::format("The water each cell's soil took during the run [mm] ({}); the most: {:.1f} mm.",
+                                sc.infiltration_model == "green_ampt" ? "Green-Ampt" : "initial loss and constant rate",
+                                finite_range(mm).second),
+                    "infiltration.png", "infiltration.tif", report::render_quicklook(frame, mm, spec).png});
+  }
   for (const auto& p : pics)
     gis::write_file_atomically(out / p.png_file, std::string(p.png.begin(), p.png.end()));
 
@@ -180,6 +191,7 @@ fs::path write_run_report(const fs::path& out, const RunReportInput& in) {
                         {{"rain and inflow in", sum("rain_in_m3", "inflow_in_m3"), "#1f77b4"},
                          {"held on the ground", cols["water_held_m3"], "#2ca02c"},
                          {"out over the edges", cols["outflow_m3"], "#d62728"},
+                         {"into the soil", cols["infiltrated_m3"], "#8c564b"},
                          {"waiting (counters, drops)", sum("counter_remainder_m3", "rain_in_flight_m3"), "#ff7f0e"}}});
   std::vector<double> wet_ha = cols["wet_area_m2"];
   for (double& v : wet_ha) v /= 1e4;

@@ -31,9 +31,11 @@ struct RunReportInput {
   std::string balance_header;
   nlohmann::json summary;                  ///< as written into summary.json
   std::vector<std::pair<std::string, std::string>> products;  ///< (file, what)
+  const core::Grid<float>* infiltration = nullptr;  ///< cumulative [m] on the simulation grid; null without a soil
 };
 
-/// Writes report.html and the quicklooks max_depth.png, hazard.png and arrival_time.png into `out`.
+/// Writes report.html and the quicklooks max_depth.png, hazard.png and arrival_time.png (and
+/// infiltration.png with a soil) into `out`.
 /// Returns the report's path.
 std::filesystem::path write_run_report(const std::filesystem::path& out, const RunReportInput& in);
 

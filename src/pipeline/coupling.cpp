@@ -1,5 +1,6 @@
 #include "pipeline/coupling.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -13,7 +14,7 @@ namespace rainflood::pipeline {
 namespace {
 __extension__ typedef __int128 SignedTotal;
 SignedTotal signed_error(const WaterBalance& b) {
-  const auto have = static_cast<SignedTotal>(b.held + b.matrix_remainder + b.inflow_remainder + b.outflow);
+  const auto have = static_cast<SignedTotal>(b.held + b.matrix_remainder + b.inflow_remainder + b.outflow + b.infiltrated);
   const auto given = static_cast<SignedTotal>(b.initial + b.rain_delivered + b.inflow_delivered);
   return have - given;
 }
@@ -48,7 +49,8 @@ CoupledStep Coupling::step(double dt) {
   if (m_time_stages) m_last.seconds.rain = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double lag = m_time - m_sph->time();
   // Step the SPH now if waiting one more rain step would exceed its stable step (DESIGN.md §1).
-  if (lag + dt > m_sph->stable_dt()) catch_up();
+  const double wait = m_soil.active() ? std::min(m_sph->stable_dt(), soil::k_soil_interval_s) : m_sph->stable_dt();
+  if (lag + dt > wait) catch_up();
   // The full balance() less the rain's matrix terms, which cancel (delivered = matrix remainder +
   // drained): the same exact error, without summing the precipitation matrix every step.
   WaterBalance b = sph_side_balance();
@@ -64,6 +66,7 @@ CoupledStep Coupling::step(double dt) {
 void Coupling::catch_up() {
   const auto t0 = std::chrono::steady_clock::now();
   const sph::SphRun& run = m_sph->run();
+  if (m_soil.active()) infiltrate(m_time - m_sph->time());
   ++m_births_step;
   m_last.births = m_hand_off->rain_births(m_seed, m_births_step);
   if (!m_inflows.sources().empty()) {
@@ -96,6 +99,73 @@ void Coupling::catch_up() {
   }
 }
 
+void Coupling::infiltrate(double dt) {
+  using physics::VolumeCount;
+  core::Grid<VolumeCount> cap = m_soil.capacity(dt);
+  core::Grid<VolumeCount> taken(cap.nx, cap.ny, 0);
+  // The rain waiting in the matrix (not yet a whole particle) first.
+  if (m_rain) {
+    taken = m_rain->take_volume(cap);
+    for (std::size_t c = 0; c < cap.size(); ++c) cap.data[c] -= taken.data[c];
+  }
+  // Then whole particles touching the bed (centre within one spacing of it): a cell banks its capacity
+  // while such particles sit in it, and gives the soil one, the lowest first, per particle volume banked.
+  // Capacity over a cell without contact, or beyond its contact water, is not kept.
+  if (m_soil_bed.size() == 0) m_soil_bed = sph::bed_elevations(m_terrain, m_sph->datum());
+  const sph::ParticleBatch& p = m_particles.get();
+  const auto contact = static_cast<float>(m_sph->run().spacing_m);
+  struct Touching {
+    std::size_t cell;
+    float z;
+    std::size_t i;
+  };
+  std::vector<Touching> touching;
+  const int nx = m_terrain.nx(), ny = m_terrain.ny();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const int ix = std::clamp(static_cast<int>(std::floor(p.x[i] / m_terrain.dx)), 0, nx - 1);
+    const int iy = std::clamp(static_cast<int>(std::floor(p.y[i] / m_terrain.dy)), 0, ny - 1);
+    const std::size_t c = m_soil_bed.index(ix, iy);
+    if (p.z[i] - m_soil_bed.data[c] <= contact) touching.push_back({c, p.z[i], i});
+  }
+  std::sort(touching.begin(), touching.end(),
+            [](const Touching& a, const Touching& b) { return a.cell != b.cell ? a.cell < b.cell : (a.z != b.z ? a.z < b.z : a.i < b.i); });
+  const VolumeCount V = m_sph->run().particle_volume;
+  std::vector<VolumeCount>& credit = m_soil.credit();
+  std::vector<std::uint8_t> in_contact(cap.size(), 0);
+  std::vector<std::uint8_t> gone(p.size(), 0);
+  std::size_t removed = 0;
+  for (std::size_t k = 0; k < touching.size();) {
+    const std::size_t c = touching[k].cell;
+    in_contact[c] = 1;
+    credit[c] += cap.data[c];
+    for (; k < touching.size() && touching[k].cell == c; ++k) {
+      if (credit[c] < V) continue;
+      gone[touching[k].i] = 1;
+      credit[c] -= V;
+      taken.data[c] += V;
+      ++removed;
+    }
+    if (credit[c] >= V) credit[c] = 0;  // more capacity than contact water: the rest is not kept
+  }
+  for (std::size_t c = 0; c < cap.size(); ++c)
+    if (!in_contact[c]) credit[c] = 0;
+  if (removed > 0) {
+    sph::SolverState st = m_sph->save_state();
+    sph::ParticleBatch& q = st.particles;
+    std::size_t w = 0;
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      if (gone[i]) continue;
+      q.x[w] = q.x[i], q.y[w] = q.y[i], q.z[w] = q.z[i];
+      q.vx[w] = q.vx[i], q.vy[w] = q.vy[i], q.vz[w] = q.vz[i];
+      ++w;
+    }
+    for (auto* a : {&q.x, &q.y, &q.z, &q.vx, &q.vy, &q.vz}) a->resize(w);
+    m_sph->restore_state(st);
+    m_particles.invalidate();
+  }
+  m_soil.book(taken);
+}
+
 void Coupling::restore_state(const State& s) {
   m_time = s.time;
   m_births_step = s.births_step;
@@ -119,6 +189,7 @@ WaterBalance Coupling::sph_side_balance() const {
   b.initial = m_initial;
   b.held = static_cast<physics::VolumeTotal>(m_sph->particle_count()) * v;
   b.outflow = static_cast<physics::VolumeTotal>(m_sph->outflow_count()) * v;
+  b.infiltrated = m_soil.total();
   return b;
 }
 

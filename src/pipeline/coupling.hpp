@@ -9,6 +9,7 @@
 #include "pipeline/hand_off.hpp"
 #include "physics/volume_units.hpp"
 #include "rain/rain_model.hpp"
+#include "soil/soil.hpp"
 #include "sph/inflow.hpp"
 #include "sph/solver.hpp"
 #include "terrain/terrain.hpp"
@@ -26,7 +27,9 @@ struct WaterBalance {
   physics::VolumeTotal matrix_remainder = 0;  ///< rain not yet a whole particle
   physics::VolumeTotal inflow_remainder = 0;
   physics::VolumeTotal outflow = 0;           ///< particles that left x V
-  /// (held + remainders + outflow) - (initial + rain delivered + inflow delivered): zero when nothing is lost.
+  physics::VolumeTotal infiltrated = 0;       ///< taken by the soil (infiltration.*)
+  /// (held + remainders + outflow + infiltrated) - (initial + rain delivered + inflow delivered): zero
+  /// when nothing is lost.
   [[nodiscard]] double error_m3() const;
   [[nodiscard]] bool closes() const;
 };
@@ -96,9 +99,15 @@ public:
   [[nodiscard]] State save_state() { return {m_time, m_births_step, m_born, m_initial, m_hand_off->surface()}; }
   void restore_state(const State& s);
   [[nodiscard]] sph::InflowSet& inflows_mutable() { return m_inflows; }
+  /// The soil that takes water from the cells at every catch-up (the rain waiting in the matrix first,
+  /// then whole particles touching the bed); inactive by default.
+  void set_soil(soil::Soil soil) { m_soil = std::move(soil); }
+  [[nodiscard]] soil::Soil& soil() { return m_soil; }
 
 private:
   void catch_up();
+  /// The soil's share of the interval dt [s] before a catch-up's births.
+  void infiltrate(double dt);
   /// The inflow and particle terms of the balance (no rain terms).
   [[nodiscard]] WaterBalance sph_side_balance() const;
 
@@ -116,6 +125,8 @@ private:
   physics::VolumeTotal m_initial = 0;  ///< [counts] placed by add_initial_water
   CoupledStep m_last;
   bool m_time_stages = false;
+  soil::Soil m_soil;
+  core::Grid<float> m_soil_bed;  ///< the bed above the solver datum, for contact with the soil
 };
 
 }  // namespace rainflood::pipeline

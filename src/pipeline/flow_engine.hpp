@@ -42,6 +42,8 @@ struct EngineState {
   std::int64_t shallow_births = 0;
   std::vector<std::uint64_t> shallow_inflow_booked;  ///< counts booked per inflow source
   core::Grid<float> shallow_surface;                 ///< the rain's collision surface
+  // both, when a soil is set (infiltration.*)
+  soil::SoilState soil;
 };
 
 class FlowEngine {
@@ -71,10 +73,17 @@ public:
   [[nodiscard]] virtual std::string describe() const = 0;
   /// Times each stage of every step (the preview's overlay, benchmarks).
   virtual void set_stage_timing(bool on) = 0;
+  /// Gives the engine a soil that takes water from the cells (infiltration.*), before the first step.
+  virtual void set_soil(soil::Soil soil) = 0;
+  /// Cumulative infiltration per DEM cell [m of water]; 0 everywhere without a soil, NaN at nodata.
+  [[nodiscard]] virtual core::Grid<float> infiltration_on_dem() = 0;
   [[nodiscard]] virtual EngineState save_state() = 0;
   /// @throws ConfigError when the state is another engine's
   virtual void restore_state(const EngineState& s) = 0;
 };
+
+/// A soil's cumulative infiltration [m] per DEM cell, or 0 on every valid cell without one (NaN at nodata).
+core::Grid<float> infiltration_map(const soil::Soil& soil, const terrain::Terrain& terrain);
 
 /// The 3D engine: owns the coupling (rain, 3D SPH, inflows) and the carpet it surfaces through.
 std::unique_ptr<FlowEngine> make_sph3d_engine(std::unique_ptr<Coupling> coupling, std::unique_ptr<carpet::Carpet> carpet,

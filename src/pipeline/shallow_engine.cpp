@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 
 #include "pipeline/flow_engine.hpp"
@@ -53,6 +54,8 @@ public:
   [[nodiscard]] core::Grid<float> depth_on_dem() override { return m_solver->depth_map(); }
   [[nodiscard]] core::Grid<float> speed_on_dem() override { return m_solver->speed_map(); }
   void set_stage_timing(bool on) override { m_time_stages = on; }
+  void set_soil(soil::Soil soil) override { m_soil = std::move(soil); }
+  [[nodiscard]] core::Grid<float> infiltration_on_dem() override { return infiltration_map(m_soil, m_terrain); }
   [[nodiscard]] double resolution_m() const override { return m_solver->resolution_m(); }
 
   [[nodiscard]] std::string describe() const override {
@@ -74,7 +77,8 @@ public:
     const auto t1 = std::chrono::steady_clock::now();
     if (m_time_stages) out.seconds.rain = std::chrono::duration<double>(t1 - t0).count();
     const double lag = m_time - m_solver->time();
-    if (lag + dt > m_solver->stable_dt()) catch_up(out);
+    const double wait = m_soil.active() ? std::min(m_solver->stable_dt(), soil::k_soil_interval_s) : m_solver->stable_dt();
+    if (lag + dt > wait) catch_up(out);
     const WaterBalance b = balance_without_flight();
     if (!b.closes()) {
       std::ostringstream msg;
@@ -114,6 +118,7 @@ public:
     s.shallow_births = m_births;
     s.shallow_inflow_booked = m_inflow_booked;
     s.shallow_surface = m_surface;
+    if (m_soil.active()) s.soil = m_soil.save_state();
     return s;
   }
 
@@ -130,6 +135,7 @@ public:
     m_inflow_booked = s.shallow_inflow_booked;
     m_surface = s.shallow_surface;
     m_rain->set_height_field(m_surface);
+    if (m_soil.active()) m_soil.restore_state(s.soil);
   }
 
 private:
@@ -141,11 +147,39 @@ private:
     b.held = m_solver->held();
     b.outflow = m_solver->outflow();
     for (auto v : m_inflow_booked) b.inflow_delivered += v;
+    b.infiltrated = m_soil.total();
     return b;
+  }
+
+  /// The soil's share of the interval dt [s]: the rain waiting on a cell first, then its particles' water.
+  void infiltrate(double dt) {
+    core::Grid<VolumeCount> cap = m_soil.capacity(dt);
+    core::Grid<VolumeCount> taken = m_rain->take_volume(cap);
+    bool particles_asked = false;
+    for (std::size_t c = 0; c < cap.size(); ++c) {
+      cap.data[c] -= taken.data[c];
+      particles_asked = particles_asked || cap.data[c] > 0;
+    }
+    if (particles_asked && m_solver->particle_count() > 0) {
+      // Through the saved state, so that both backends take the same shares (a host round trip on the GPU);
+      // the depth map says where the particles' water stands.
+      const core::Grid<float> depth = m_solver->depth_map();
+      shallow::SolverState st = m_solver->save_state();
+      const core::Grid<VolumeCount> from_particles =
+          shallow::take_from_cells(st, cap, depth, static_cast<float>(m_terrain.dx), static_cast<float>(m_terrain.dy));
+      bool any = false;
+      for (std::size_t c = 0; c < cap.size(); ++c) {
+        taken.data[c] += from_particles.data[c];
+        any = any || from_particles.data[c] > 0;
+      }
+      if (any) m_solver->restore_state(st);
+    }
+    m_soil.book(taken);
   }
 
   void catch_up(CoupledStep& out) {
     const auto t0 = std::chrono::steady_clock::now();
+    if (m_soil.active()) infiltrate(m_time - m_solver->time());
     // Rain as mass: the cells holding a particle take their whole volume; a dry cell gives birth once it
     // holds the birth volume.
     core::Grid<VolumeCount> volume = m_rain->drain_volume(m_solver->wet_cells(), m_solver->birth_volume());
@@ -195,9 +229,18 @@ private:
   double m_time = 0;
   std::int64_t m_births = 0;
   bool m_time_stages = false;
+  soil::Soil m_soil;
 };
 
 }  // namespace
+
+core::Grid<float> infiltration_map(const soil::Soil& soil, const terrain::Terrain& terrain) {
+  if (soil.active()) return soil.infiltrated_depth_m();
+  core::Grid<float> out(terrain.nx(), terrain.ny(), 0.0f);
+  for (std::size_t c = 0; c < out.size(); ++c)
+    if (!terrain.valid.data[c]) out.data[c] = std::numeric_limits<float>::quiet_NaN();
+  return out;
+}
 
 std::unique_ptr<FlowEngine> make_shallow_engine(const terrain::Terrain& terrain, std::unique_ptr<rain::RainModel> rain,
                                                 std::unique_ptr<shallow::Solver> solver, std::vector<sph::InflowSource> inflows) {

@@ -26,6 +26,8 @@ public:
   [[nodiscard]] core::Grid<float> speed_on_dem() override { return products::cell_speed(m_terrain, m_run->particles()); }
   [[nodiscard]] double resolution_m() const override { return m_run->sph().run().spacing_m; }
   void set_stage_timing(bool on) override { m_run->set_stage_timing(on); }
+  void set_soil(soil::Soil soil) override { m_run->set_soil(std::move(soil)); }
+  [[nodiscard]] core::Grid<float> infiltration_on_dem() override { return infiltration_map(m_run->soil(), m_terrain); }
 
   [[nodiscard]] ParticlePoints particle_points() override {
     const sph::ParticleBatch& p = m_run->particles();
@@ -58,6 +60,7 @@ public:
     s.inflow = m_run->inflows().save_state();
     s.coupling = m_run->save_state();
     s.carpet = m_carpet->save_state();
+    if (m_run->soil().active()) s.soil = m_run->soil().save_state();
     return s;
   }
 
@@ -69,6 +72,7 @@ public:
     m_run->inflows_mutable().restore_state(s.inflow);
     m_run->restore_state(s.coupling);
     m_carpet->restore_state(s.carpet);
+    if (m_run->soil().active()) m_run->soil().restore_state(s.soil);
   }
 
 private:

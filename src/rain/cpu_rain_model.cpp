@@ -79,6 +79,20 @@ public:
     return out;
   }
 
+  core::Grid<physics::VolumeCount> take_volume(const core::Grid<physics::VolumeCount>& limit) override {
+    core::Grid<physics::VolumeCount> out(m_volume.nx, m_volume.ny, 0);
+    physics::VolumeTotal taken = 0;
+    for (std::size_t c = 0; c < m_volume.size(); ++c) {
+      const physics::VolumeCount t = std::min(m_volume.data[c], limit.data[c]);
+      if (t == 0) continue;
+      out.data[c] = t;
+      m_volume.data[c] -= t;
+      taken += t;
+    }
+    m_drained += taken;
+    return out;
+  }
+
 protected:
   void save_arrays(RainState& st) override {
     st.drops = read_drops();

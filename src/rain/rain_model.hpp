@@ -74,6 +74,10 @@ public:
   /// @return the volume taken per cell [counts]; drained() grows by its sum
   [[nodiscard]] virtual core::Grid<physics::VolumeCount> drain_volume(const core::Grid<std::uint8_t>& take,
                                                                       physics::VolumeCount min_volume) = 0;
+  /// Infiltration: takes up to limit[c] from each cell's waiting volume (the soil takes the rain that
+  /// stands on it before it becomes a particle or joins one).
+  /// @return the volume taken per cell [counts]; drained() grows by its sum
+  [[nodiscard]] virtual core::Grid<physics::VolumeCount> take_volume(const core::Grid<physics::VolumeCount>& limit) = 0;
   /// The whole state, and back (a checkpoint and its resume continue bit for bit on the CPU).
   [[nodiscard]] RainState save_state();
   void restore_state(const RainState& state);
@@ -89,7 +93,8 @@ public:
   [[nodiscard]] const RainSetup& setup() const { return m_setup; }
   [[nodiscard]] const Storm& storm() const { return m_storm; }
   [[nodiscard]] std::uint32_t steps_taken() const { return m_step; }
-  /// Volume taken out as SPH particles so far [counts]; kept on the host by every backend.
+  /// Volume taken out of the matrix so far (as particles, as mass, into the soil) [counts]; kept on the
+  /// host by every backend.
   [[nodiscard]] physics::VolumeTotal drained() const { return m_drained; }
 
 protected:

@@ -147,6 +147,20 @@ std::vector<Parameter> build() {
   r.push_back(number("shallow.cfl", "", &Scenario::sw_cfl, 0.3, 0.01, 1, false, "shallow engine: dt <= cfl h / (|u| + sqrt(g d))"));
   r.push_back(number("shallow.smoothing_ratio", "", &Scenario::sw_smoothing_ratio, 1.3, 1, 2.5, false, "shallow engine: h = ratio x sqrt(V / d) (about 20 neighbours at 1.3)"));
   r.push_back(number("shallow.viscosity_alpha", "", &Scenario::sw_viscosity_alpha, 1.0, 0, 5, false, "shallow engine: Monaghan's artificial viscosity (the stabilising term)"));
+  r.push_back(text("infiltration.model", "choice", &Scenario::infiltration_model, "none", {"none", "constant", "green_ampt"},
+                   "loss to the soil (both engines): none, an initial loss and a constant rate, or Green-Ampt"));
+  r.push_back(number("infiltration.initial_loss_mm", "mm", &Scenario::initial_loss_mm, 0.0, 0, 1e4, false, "constant: water the soil takes before the rate applies"));
+  r.push_back(number("infiltration.rate_mm_h", "mm/h", &Scenario::loss_rate_mm_h, 0.0, 0, 1e4, false, "constant: the continuing loss rate"));
+  r.push_back(number("infiltration.ks_mm_h", "mm/h", &Scenario::ks_mm_h, 10.0, 0, 1e4, false, "green_ampt: saturated hydraulic conductivity Ks"));
+  r.push_back(number("infiltration.psi_mm", "mm", &Scenario::psi_mm, 110.0, 0, 1e5, false, "green_ampt: wetting-front suction head psi"));
+  r.push_back(number("infiltration.dtheta", "", &Scenario::dtheta, 0.3, 0, 1, false, "green_ampt: moisture deficit (porosity less the initial water content)"));
+  r.push_back(text("infiltration.initial_loss_raster", "file", &Scenario::initial_loss_raster, "", {}, "raster of the initial loss [mm] per cell; its nodata cells take the uniform value"));
+  r.push_back(text("infiltration.rate_raster", "file", &Scenario::loss_rate_raster, "", {}, "raster of the loss rate [mm/h] per cell"));
+  r.push_back(text("infiltration.ks_raster", "file", &Scenario::ks_raster, "", {}, "raster of Ks [mm/h] per cell"));
+  r.push_back(text("infiltration.psi_raster", "file", &Scenario::psi_raster, "", {}, "raster of psi [mm] per cell"));
+  r.push_back(text("infiltration.dtheta_raster", "file", &Scenario::dtheta_raster, "", {}, "raster of dtheta [-] per cell"));
+  r.push_back(text("infiltration.landcover_raster", "file", &Scenario::landcover_raster, "", {}, "raster of integer land-cover or soil classes, mapped to parameters by infiltration.landcover_table"));
+  r.push_back(text("infiltration.landcover_table", "file", &Scenario::landcover_table, "", {}, "CSV: class and the model's parameters (initial_loss_mm,rate_mm_h or ks_mm_h,psi_mm,dtheta), one row per class"));
   r.push_back(number("carpet.cells_per_dem_cell", "", &Scenario::carpet_cells_per_dem_cell, 4, 1, 16, false, "carpet cells per DEM cell side"));
   r.push_back(number("products.arrival_threshold_m", "m", &Scenario::arrival_threshold_m, 0.05, 0, 100, true, "arrival time and duration count depth above this"));
   r.push_back(number("products.wet_threshold_m", "m", &Scenario::wet_threshold_m, 0.005, 0, 100, false, "water-surface elevation is written where depth exceeds this"));
@@ -195,6 +209,9 @@ void validate(const Scenario& s) {
   if (s.output_every_s > 0 && s.output_every_s > s.end_hours * 3600.0)
     throw ConfigError("scenario: run.output_every_s = " + core::format_number(s.output_every_s) + " s is longer than the run (" +
                       core::format_number(s.end_hours * 3600.0) + " s); expected <= run.end_hours x 3600");
+  if (s.landcover_raster.empty() != s.landcover_table.empty())
+    throw ConfigError(std::string("scenario: infiltration.landcover_") + (s.landcover_raster.empty() ? "table" : "raster") +
+                      " is set without infiltration.landcover_" + (s.landcover_raster.empty() ? "raster" : "table") + "; expected both or neither");
   for (const auto& f : s.inflows)
     if (f.hydrograph.empty()) throw ConfigError("scenario: inflow '" + f.name + "': hydrograph is not set; expected a CSV file");
 }

@@ -61,6 +61,12 @@ struct Scenario {
   double sw_cfl = 0.3;
   double sw_smoothing_ratio = 1.3;
   double sw_viscosity_alpha = 1.0;
+  // [infiltration]
+  std::string infiltration_model = "none";  ///< "none", "constant" or "green_ampt"
+  double initial_loss_mm = 0.0, loss_rate_mm_h = 0.0;
+  double ks_mm_h = 10.0, psi_mm = 110.0, dtheta = 0.3;
+  std::string initial_loss_raster, loss_rate_raster, ks_raster, psi_raster, dtheta_raster;
+  std::string landcover_raster, landcover_table;
   // [carpet]
   std::int64_t carpet_cells_per_dem_cell = 4;
   // [products]

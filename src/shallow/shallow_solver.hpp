@@ -155,6 +155,13 @@ std::string particle_cap_message(double time_s, double resolution_m);
 std::string non_finite_message(double time_s, double dt_s);
 /// 1 for every DEM cell within a kernel's reach (2 h_max) of a closed nodata cell; all 0 when nodata is open.
 core::Grid<std::uint8_t> near_nodata_walls(const core::Grid<std::uint8_t>& valid, bool nodata_open, float h_max, float dx, float dy);
+/// Infiltration from the particles, on a solver's saved state (both backends: save, take, restore):
+/// each DEM cell gives up to limit[c] [counts] of the water the depth map `depth` [m] puts on it, from
+/// the particles whose centres lie in it (in shares of their volumes), or else from the nearest particle
+/// within 3 cells (whose kernel spread the water there); emptied particles are removed. dx, dy: the DEM
+/// cell [m]. @return what each cell gave [counts]
+core::Grid<physics::VolumeCount> take_from_cells(SolverState& s, const core::Grid<physics::VolumeCount>& limit,
+                                                 const core::Grid<float>& depth, float dx, float dy);
 /// Bytes per particle of the CPU backend (arrays, sort buffers, neighbour grid share).
 double cpu_bytes_per_particle();
 std::unique_ptr<Solver> make_cpu_solver(const terrain::Terrain& terrain, const ShallowConfig& config);

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Opens a run's flood.nc with xarray, as a GIS user's client would: dims (time, y, x) of the input's
-size for depth, wse and speed; increasing times; the CRS found through grid_mapping and equal to the
+size for depth, wse, speed and infiltration (cumulative: never falling); increasing times; the CRS found through grid_mapping and equal to the
 input's (pyproj). Prints one line and exits 1 on the first failure."""
 import argparse
 import sys
@@ -26,7 +26,7 @@ def main() -> int:
     if not np.all(np.diff(ds["time"].values.astype("datetime64[ns]").astype(np.int64)) > 0):
         print("times do not increase")
         return 1
-    for name in ("depth", "wse", "speed"):
+    for name in ("depth", "wse", "speed", "infiltration"):
         v = ds[name]
         if v.dims != ("time", "y", "x") or v.shape[1:] != (a.ny, a.nx):
             print(f"{name}: dims {v.dims} shape {v.shape}, expected (time, y, x) with y={a.ny}, x={a.nx}")
@@ -39,6 +39,13 @@ def main() -> int:
     depth = ds["depth"].values
     if np.nanmin(depth) < 0:
         print("negative depth")
+        return 1
+    f = ds["infiltration"].values
+    if np.nanmin(f) < 0 or (f.shape[0] > 1 and np.nanmin(np.diff(f, axis=0)) < 0):
+        print("infiltration is negative or falls over time; expected a cumulative depth")
+        return 1
+    if ds["infiltration"].attrs.get("units") != "m":
+        print(f"infiltration units {ds['infiltration'].attrs.get('units')!r}, expected 'm'")
         return 1
     return 0
 

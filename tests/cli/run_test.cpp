@@ -19,7 +19,9 @@
 #include "gis/gis_test_util.hpp"
 
 using namespace rainflood;
+using test_support::band_values;
 using test_support::quoted;
+using test_support::read_text;
 using test_support::run_command;
 using test_support::TempDir;
 
@@ -28,23 +30,7 @@ namespace {
 const std::string k_exe = RAINFLOOD_EXE;
 const std::filesystem::path k_valley = std::filesystem::path(RAINFLOOD_SAMPLE_DEMS_DIR) / "valley_utm33n_8m_small.tif";
 const std::vector<std::string> k_maps = {"max_depth.tif", "max_speed.tif", "time_of_max_depth.tif", "arrival_time.tif",
-                                         "duration.tif",  "hazard.tif",    "final_depth.tif"};
-
-std::string read_text(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::vector<float> band_values(const std::filesystem::path& p) {
-  auto ds = test_support::gdal_open(p);
-  std::vector<float> v(static_cast<std::size_t>(ds->GetRasterXSize()) * ds->GetRasterYSize());
-  if (ds->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, ds->GetRasterXSize(), ds->GetRasterYSize(), v.data(), ds->GetRasterXSize(),
-                                     ds->GetRasterYSize(), GDT_Float32, 0, 0) != CE_None)
-    v.clear();
-  return v;
-}
+                                         "duration.tif",  "hazard.tif",    "final_depth.tif", "infiltration.tif"};
 
 /// Checks every output of a finished run against its input DEM.
 void expect_complete_run(const std::filesystem::path& out, const std::filesystem::path& dem) {
@@ -107,9 +93,10 @@ void expect_complete_run(const std::filesystem::path& out, const std::filesystem
     std::stringstream fields(line);
     std::string x;
     while (std::getline(fields, x, ',')) f.push_back(std::stod(x));
-    ASSERT_GE(f.size(), 7u);
+    ASSERT_GE(f.size(), 14u);
     EXPECT_EQ(f[6], 0.0) << line;
-    EXPECT_NEAR(f[3] + f[4] + f[5], f[1] + f[2], 1e-6 * std::max(1.0, f[1] + f[2])) << "held + outflow + remainder = in: " << line;
+    EXPECT_NEAR(f[3] + f[4] + f[5] + f[13], f[1] + f[2], 1e-6 * std::max(1.0, f[1] + f[2]))
+        << "held + outflow + remainder + infiltrated = in: " << line;
   }
   EXPECT_GE(rows, 1);
   EXPECT_TRUE(std::filesystem::exists(out / "scenario_as_run.toml"));
@@ -154,11 +141,17 @@ class ResumeEngine : public ::testing::TestWithParam<std::string> {};
 TEST_P(ResumeEngine, InterruptedAndResumedEqualsUninterrupted) {
   TempDir dir("run_resume");
   const auto& dem = k_valley;
+  // "<engine>" or "<engine>_infiltrating": the soil's state (F per cell) goes through the checkpoint too.
+  const std::string engine = GetParam().substr(0, GetParam().find('_'));
+  const std::string soil = GetParam().find("_infiltrating") == std::string::npos ? ""
+                           : engine == "sph3d" ? " --set infiltration.model=constant --set infiltration.rate_mm_h=20"
+                                               : " --set infiltration.model=green_ampt --set infiltration.ks_mm_h=5";
   // Each long enough to take well over 4 s on 2 cores.
-  const std::string args = " --dem " + quoted(dem) + " --set run.engine=" + GetParam() +
-                           (GetParam() == "sph3d" ? " --rain-mm-h 200 --rain-hours 0.01 --end-hours 0.05 --output-every-s 20 --spacing-m 0.5"
+  const std::string args = " --dem " + quoted(dem) + " --set run.engine=" + engine + soil +
+                           (engine == "sph3d" ? std::string(soil.empty() ? " --rain-mm-h 200" : " --rain-mm-h 400") + " --rain-hours 0.01 --end-hours 0.05 --output-every-s 20 --spacing-m 0.5"
                                                     " --set sph.expected_depth_m=0.3"
-                                                  : " --rain-mm-h 100 --rain-hours 0.1 --end-hours 0.4 --output-every-s 60");
+                                                  : soil.empty() ? " --rain-mm-h 100 --rain-hours 0.1 --end-hours 0.4 --output-every-s 60"
+                                                                 : " --rain-mm-h 150 --rain-hours 0.2 --end-hours 0.5 --output-every-s 60");
   const auto whole = run_command(k_exe + " run" + args + " --out " + quoted(dir / "whole"));
   ASSERT_EQ(whole.exit_code, 0) << whole.output;
   // SIGTERM part-way (the run takes well over 4 s on 2 cores), then --resume.
@@ -183,9 +176,12 @@ TEST_P(ResumeEngine, InterruptedAndResumedEqualsUninterrupted) {
   const auto sb = nlohmann::json::parse(read_text(dir / "whole" / "summary.json"));
   EXPECT_EQ(sa["volume_m3"], sb["volume_m3"]);
   EXPECT_EQ(sa["particles"], sb["particles"]);
+  if (!soil.empty()) {
+    EXPECT_GT(sa["volume_m3"]["infiltrated"].get<double>(), 0.0) << "the soil took water";
+  }
 }
 
-INSTANTIATE_TEST_SUITE_P(Engines, ResumeEngine, ::testing::Values("shallow", "sph3d"));
+INSTANTIATE_TEST_SUITE_P(Engines, ResumeEngine, ::testing::Values("shallow", "sph3d", "shallow_infiltrating", "sph3d_infiltrating"));
 
 TEST(Run, AManningRasterDecidesTheRoughnessOverTheScenarioN) {
   // Two runs of the same storm: smooth raster (n = 0.01) under a rough key (0.3), and the reverse. If

@@ -7,7 +7,10 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "test_paths.hpp"
 
@@ -61,6 +64,25 @@ inline GDALDatasetUniquePtr gdal_open(const std::filesystem::path& p) {
 }
 
 /// OSRIsSame on the CRSs of two GDAL datasets (or a dataset and a WKT).
+/// A text file's whole content ("" when it cannot be read).
+inline std::string read_text(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// Band 1 of a raster through GDAL, as floats in row order (empty when GDAL cannot read it).
+inline std::vector<float> band_values(const std::filesystem::path& p) {
+  auto ds = gdal_open(p);
+  if (!ds) return {};
+  std::vector<float> v(static_cast<std::size_t>(ds->GetRasterXSize()) * ds->GetRasterYSize());
+  if (ds->GetRasterBand(1)->RasterIO(GF_Read, 0, 0, ds->GetRasterXSize(), ds->GetRasterYSize(), v.data(), ds->GetRasterXSize(),
+                                     ds->GetRasterYSize(), GDT_Float32, 0, 0) != CE_None)
+    v.clear();
+  return v;
+}
+
 inline bool same_srs(const OGRSpatialReference* a, const OGRSpatialReference* b) {
   if (!a || !b) return false;
   const char* options[] = {"IGNORE_DATA_AXIS_TO_SRS_AXIS_MAPPING=YES", "CRITERION=EQUIVALENT_EXCEPT_AXIS_ORDER_GEOGCRS", nullptr};
