@@ -122,6 +122,58 @@ TEST(ShallowDamBreak, RitterOnADryBed) {
   EXPECT_LT(std::fabs(front - exact_front), 2 * 1.3 * 0.5) << "the front within 2 h of Ritter's";
 }
 
+TEST(ShallowDamBreak, StokerOntoStillWater) {
+  // The same channel with 0.1 m of still water downstream (h1 / h0 = 0.1): Stoker's solution, a
+  // rarefaction, a plateau h_m moving at u_m, and a bore at speed S into the still water. S from the
+  // shock relations: h_m = h1 (sqrt(1 + 8 S^2 / (g h1)) - 1) / 2, u_m = S (1 - h1 / h_m) = 2 (c0 - c_m).
+  const double h0 = 1.0, h1 = 0.1, dam = 100.0, t_end = 8.0;
+  const auto t = shaped_terrain(400, 8, 0.5, [](double, double) { return 0.0; });
+  auto s = shallow::make_cpu_solver(t, closed_config());
+  s->add_particles(fill_to_surface(t, 0.5, [&](double x, double) { return x < dam ? h0 : h1; }));
+  const physics::VolumeTotal start = s->held();
+  const long steps = run_until(*s, t_end);
+  const double c0 = std::sqrt(g * h0);
+  auto plateau = [&](double S) { return 0.5 * h1 * (std::sqrt(1 + 8 * S * S / (g * h1)) - 1); };
+  auto mismatch = [&](double S) { return S * (1 - h1 / plateau(S)) - 2 * (c0 - std::sqrt(g * plateau(S))); };
+  double lo = std::sqrt(g * h1), hi = 2 * c0;  // the bore is faster than still water's waves, slower than Ritter's front
+  for (int it = 0; it < 100; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (mismatch(mid) < 0 ? lo : hi) = mid;
+  }
+  const double S = lo, hm = plateau(S), um = S * (1 - h1 / hm), cm = std::sqrt(g * hm);
+  const auto depth = s->depth_map();
+  std::vector<double> along(static_cast<std::size_t>(t.nx()), 0.0);  // mean depth over the width, per column
+  double err = 0, norm = 0;
+  for (int ix = 0; ix < t.nx(); ++ix) {
+    for (int iy = 0; iy < t.ny(); ++iy) along[static_cast<std::size_t>(ix)] += static_cast<double>(depth.at(ix, iy)) / t.ny();
+    const double xi = ((ix + 0.5) * t.dx - dam) / t_end;
+    double exact = h0;
+    if (xi >= S) exact = h1;
+    else if (xi > um - cm) exact = hm;
+    else if (xi > -c0) exact = std::pow(2 * c0 - xi, 2) / (9 * g);
+    err += std::fabs(along[static_cast<std::size_t>(ix)] - exact);
+    norm += exact;
+  }
+  // The bore: where the depth passes mid-height, between cell centres, searched from downstream.
+  const double mid_height = 0.5 * (hm + h1);
+  double bore = dam;
+  for (int ix = t.nx() - 1; ix > 0; --ix) {
+    const double a = along[static_cast<std::size_t>(ix - 1)], b = along[static_cast<std::size_t>(ix)];
+    if (a >= mid_height && b < mid_height) {
+      bore = (ix - 0.5 + (a - mid_height) / (a - b)) * t.dx;
+      break;
+    }
+  }
+  const double exact_bore = dam + S * t_end, l1 = err / norm;
+  std::printf("Stoker: %ld steps, %lld particles; h_m %.4f m (Stoker), bore at %.2f m (Stoker %.2f, S = %.3f m/s), L1 %.4f\n", steps,
+              static_cast<long long>(s->particle_count()), hm, bore, exact_bore, S, l1);
+  EXPECT_EQ(s->held() + s->outflow(), start);
+  EXPECT_LT(l1, 0.05);
+  // Measured: 0.37, 0.48, 1.11 and 1.34 m behind at 2, 4, 8 and 12 s (the bore about 3 % slow; its
+  // plateau 3 % low just behind it, 0.385 m).
+  EXPECT_LT(std::fabs(bore - exact_bore), 2 * 1.3 * 0.5) << "the bore within 2 h of Stoker's";
+}
+
 TEST(ShallowDamBreak, CylindricalSpreadsEvenlyInEveryDirection) {
   // A column 10 m across and 1 m deep on a dry flat bed, 0.5 m cells: after 2 s the front has run
   // (2 sqrt(g h0) t at most) the same distance every way. Symmetry and the volume are checked.
