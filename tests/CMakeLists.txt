@@ -98,7 +98,8 @@ if(RAINFLOOD_HAS_VIEWER)
 endif()
 
 # The shallow-water engine (src/shallow/): analytic cases, conservation, checkpoints.
-rainflood_test(shallow_tests SOURCES shallow/shallow_physics_test.cpp shallow/shallow_scenes.cpp sph/sph_scenes.cpp LIBS rainflood_core)
+rainflood_test(shallow_tests SOURCES shallow/shallow_physics_test.cpp shallow/shallow_macdonald_test.cpp shallow/shallow_scenes.cpp
+               sph/sph_scenes.cpp validation/esri_ascii.cpp LIBS rainflood_core)
 # Its CUDA backend against the CPU backend (skipped without a GPU).
 rainflood_test(shallow_gpu_tests SOURCES shallow/shallow_gpu_parity_test.cpp shallow/shallow_scenes.cpp sph/sph_scenes.cpp
                LIBS rainflood_backends)
