@@ -151,21 +151,30 @@ struct ShallowNeighbours {
 };
 
 /// Which closed domain edges lie within reach of a point: their mirror images take part in its sums.
+/// A domain narrower than twice the reach has both edges of an axis in reach, and both images count.
 struct ShallowMirrors {
   bool x0 = false, x1 = false, y0 = false, y1 = false;
-  RAINFLOOD_HD bool in_x() const { return x0 || x1; }
-  RAINFLOOD_HD bool in_y() const { return y0 || y1; }
-  RAINFLOOD_HD bool any() const { return in_x() || in_y(); }
-  RAINFLOOD_HD float x(float px, float width) const { return x0 ? -px : 2.0f * width - px; }
-  RAINFLOOD_HD float y(float py, float height) const { return y0 ? -py : 2.0f * height - py; }
+  RAINFLOOD_HD bool any() const { return x0 || x1 || y0 || y1; }
+  /// Calls f(mx, my, flip_x, flip_y) for every image of (px, py) across the edges in reach and their
+  /// corners (flip: the image's velocity component is reflected).
+  template <class F>
+  RAINFLOOD_HD void for_images(float px, float py, float width, float height, const F& f) const {
+    const float xs[3] = {px, -px, 2.0f * width - px};
+    const float ys[3] = {py, -py, 2.0f * height - py};
+    const bool use_x[3] = {true, x0, x1};
+    const bool use_y[3] = {true, y0, y1};
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        if ((a > 0 || b > 0) && use_x[a] && use_y[b]) f(xs[a], ys[b], a > 0, b > 0);
+  }
 };
 RAINFLOOD_HD inline ShallowMirrors mirrors_for(const ShallowTerrainView& t, const ShallowNeighbours& nb, float x, float y, float reach) {
   ShallowMirrors m;
   if (t.edges_open) return m;
   m.x0 = x < reach;
-  m.x1 = !m.x0 && x > nb.width - reach;
+  m.x1 = x > nb.width - reach;
   m.y0 = y < reach;
-  m.y1 = !m.y0 && y > nb.height - reach;
+  m.y1 = y > nb.height - reach;
   return m;
 }
 
@@ -210,11 +219,7 @@ RAINFLOOD_HD inline float shallow_depth_sum(const ShallowParticlesView& p, const
       if (w > 0.0f) sum += p.volume_m3(j) * w;
     };
     add(xj, yj);
-    if (!mirror.any()) return;
-    const float mx = mirror.x(xj, nb.width), my = mirror.y(yj, nb.height);
-    if (mirror.in_x()) add(mx, yj);
-    if (mirror.in_y()) add(xj, my);
-    if (mirror.in_x() && mirror.in_y()) add(mx, my);
+    if (mirror.any()) mirror.for_images(xj, yj, nb.width, nb.height, [&](float mx, float my, bool, bool) { add(mx, my); });
   });
   return sum / (1.0f - nodata_wall_share(t, xi, yi, h)) * lattice_norm;
 }
@@ -316,10 +321,8 @@ RAINFLOOD_HD inline void shallow_force(const ShallowParticlesView& p, const Shal
     const float xj = p.x[j], yj = p.y[j], uj = p.u[j], vj = p.v[j];
     if (j != static_cast<std::uint32_t>(i)) neighbour(xj, yj, uj, vj, j);
     if (!mirror.any()) return;
-    const float mx = mirror.x(xj, nb.width), my = mirror.y(yj, nb.height);
-    if (mirror.in_x()) neighbour(mx, yj, -uj, vj, j);
-    if (mirror.in_y()) neighbour(xj, my, uj, -vj, j);
-    if (mirror.in_x() && mirror.in_y()) neighbour(mx, my, -uj, -vj, j);
+    mirror.for_images(xj, yj, nb.width, nb.height,
+                      [&](float mx, float my, bool flip_x, bool flip_y) { neighbour(mx, my, flip_x ? -uj : uj, flip_y ? -vj : vj, j); });
   });
   float gx = 0, gy = 0;
   smoothed_bed_gradient(t, xi, yi, hi, gx, gy);

@@ -39,12 +39,16 @@ std::map<long, std::pair<double, double>> analytic_profile(const std::filesystem
   return out;
 }
 
-class ShallowMacDonald : public ::testing::TestWithParam<bool> {};
+struct Channel {
+  bool with_rain;
+  int rows;  ///< cells across
+};
+class ShallowMacDonald : public ::testing::TestWithParam<Channel> {};
 
 }  // namespace
 
 TEST_P(ShallowMacDonald, TheSteadyProfileMatchesTheAnalyticOne) {
-  const bool with_rain = GetParam();
+  const bool with_rain = GetParam().with_rain;
   const std::string name = with_rain ? "McDonald_long_channel_rain" : "McDonald_long_channel_wo_rain";
   const std::string relative = "benchmarks/analytic-macdonald-itzi/" + name;
   RAINFLOOD_NEEDS_SHARED(relative);
@@ -55,10 +59,10 @@ TEST_P(ShallowMacDonald, TheSteadyProfileMatchesTheAnalyticOne) {
   const double cell = dem.cell, q0 = inflow.at(0, dem.nrows / 2) * cell;  // the inflow is a depth rate on the first column
   const double rain = with_rain ? k_rain_m_s : 0.0;
   // 12 rows (60 m) instead of the data's 3 (15 m): the profile is one-dimensional and the walls are
-  // frictionless, so the width does not enter it, but in a channel 3 cells wide the particles crowd
-  // against the walls and dam it (measured: the depth 1.2 m too deep on average, 2.6 m at the outlet
-  // against 0.76 m, and 39 % of the inflow leaving after 1200 s; docs/VALIDATION.md).
-  const int cells = dem.ncols, rows = 12;
+  // frictionless, so the width does not enter it. At 3 rows a particle's kernel reaches both walls;
+  // with the mirror image of only the nearer wall (until 2026-12-18) the particles crowded against the
+  // far one and dammed the channel (1.2 m too deep on average, 39 % of the inflow leaving after 1200 s).
+  const int cells = dem.ncols, rows = GetParam().rows;
 
   // The channel and one column of nodata downstream: the outlet (a free overfall).
   terrain::Terrain t;
@@ -141,16 +145,20 @@ TEST_P(ShallowMacDonald, TheSteadyProfileMatchesTheAnalyticOne) {
     ++n;
   }
   ASSERT_GT(n, 150);
-  std::printf("macdonald%s (shallow, 5 m cells, %.0f s): depth error max %.4f m, mean |e| %.4f m, mean %.4f m over %d cells; "
+  std::printf("macdonald%s (shallow, 5 m cells, %d wide, %.0f s): depth error max %.4f m, mean |e| %.4f m, mean %.4f m over %d cells; "
               "%lld particles; outflow / (inflow + rain) over the last 60 s %.4f\n",
-              with_rain ? "_rain" : "", end_s, worst, sum_abs / n, sum_err / n, n, static_cast<long long>(s->particle_count()),
+              with_rain ? "_rain" : "", rows, end_s, worst, sum_abs / n, sum_err / n, n, static_cast<long long>(s->particle_count()),
               out_last_60 / in_last_60);
-  // Measured (2026-12-18): without rain max 6.7 cm, mean |e| 2.0 cm (mean +1.4 cm); with rain max 9.2 cm,
-  // mean |e| 2.2 cm. The goal of issue 19 is 1 cm everywhere: not met; the bounds hold what is measured.
-  EXPECT_LT(worst, with_rain ? 0.10 : 0.075);
-  EXPECT_LT(sum_abs / n, 0.025);
-  EXPECT_NEAR(out_last_60 / in_last_60, 1.0, 0.02) << "steady: what comes in goes out";
+  // Measured (2026-12-18), 12 rows: without rain max 6.7 cm, mean |e| 2.0 cm (mean +1.4 cm); with rain
+  // max 9.2 cm, mean 2.2 cm; 3 rows: max 34 cm, mean 7.0 cm. The goal of issue 19 is 1 cm everywhere:
+  // not met; the bounds hold what is measured.
+  const bool narrow = rows < 6;
+  EXPECT_LT(worst, narrow ? 0.40 : (with_rain ? 0.10 : 0.075));
+  EXPECT_LT(sum_abs / n, narrow ? 0.08 : 0.025);
+  EXPECT_NEAR(out_last_60 / in_last_60, 1.0, narrow ? 0.04 : 0.02) << "steady: what comes in goes out";
 }
 
-INSTANTIATE_TEST_SUITE_P(Rain, ShallowMacDonald, ::testing::Values(false, true),
-                         [](const ::testing::TestParamInfo<bool>& p) { return p.param ? "WithRain" : "WithoutRain"; });
+INSTANTIATE_TEST_SUITE_P(Channels, ShallowMacDonald, ::testing::Values(Channel{false, 12}, Channel{true, 12}, Channel{false, 3}),
+                         [](const ::testing::TestParamInfo<Channel>& p) {
+                           return std::string(p.param.with_rain ? "WithRain" : "WithoutRain") + std::to_string(p.param.rows) + "CellsWide";
+                         });
