@@ -49,8 +49,7 @@ CoupledStep Coupling::step(double dt) {
   if (m_time_stages) m_last.seconds.rain = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double lag = m_time - m_sph->time();
   // Step the SPH now if waiting one more rain step would exceed its stable step (DESIGN.md §1).
-  const double wait = m_soil.active() ? std::min(m_sph->stable_dt(), soil::k_soil_interval_s) : m_sph->stable_dt();
-  if (lag + dt > wait) catch_up();
+  if (lag + dt > m_soil.catch_up_within(m_sph->stable_dt())) catch_up();
   // The full balance() less the rain's matrix terms, which cancel (delivered = matrix remainder +
   // drained): the same exact error, without summing the precipitation matrix every step.
   WaterBalance b = sph_side_balance();
@@ -111,7 +110,7 @@ void Coupling::infiltrate(double dt) {
   // Then whole particles touching the bed (centre within one spacing of it): a cell banks its capacity
   // while such particles sit in it, and gives the soil one, the lowest first, per particle volume banked.
   // Capacity over a cell without contact, or beyond its contact water, is not kept.
-  if (m_soil_bed.size() == 0) m_soil_bed = sph::bed_elevations(m_terrain, m_sph->datum());
+  if (m_bed.size() == 0) m_bed = sph::bed_elevations(m_terrain, m_sph->datum());
   const sph::ParticleBatch& p = m_particles.get();
   const auto contact = static_cast<float>(m_sph->run().spacing_m);
   struct Touching {
@@ -120,12 +119,9 @@ void Coupling::infiltrate(double dt) {
     std::size_t i;
   };
   std::vector<Touching> touching;
-  const int nx = m_terrain.nx(), ny = m_terrain.ny();
   for (std::size_t i = 0; i < p.size(); ++i) {
-    const int ix = std::clamp(static_cast<int>(std::floor(p.x[i] / m_terrain.dx)), 0, nx - 1);
-    const int iy = std::clamp(static_cast<int>(std::floor(p.y[i] / m_terrain.dy)), 0, ny - 1);
-    const std::size_t c = m_soil_bed.index(ix, iy);
-    if (p.z[i] - m_soil_bed.data[c] <= contact) touching.push_back({c, p.z[i], i});
+    const std::size_t c = terrain::cell_of(m_terrain, p.x[i], p.y[i]);
+    if (p.z[i] - m_bed.data[c] <= contact) touching.push_back({c, p.z[i], i});
   }
   std::sort(touching.begin(), touching.end(),
             [](const Touching& a, const Touching& b) { return a.cell != b.cell ? a.cell < b.cell : (a.z != b.z ? a.z < b.z : a.i < b.i); });

@@ -118,7 +118,7 @@ private:
   std::unique_ptr<HandOff> m_hand_off;
   sph::InflowSet m_inflows;
   std::uint64_t m_seed;
-  core::Grid<float> m_bed;  ///< above the solver datum (inflow placement)
+  core::Grid<float> m_bed;  ///< above the solver datum (inflow placement, the soil's contact); empty until either needs it
   double m_time = 0;
   std::uint32_t m_births_step = 0;
   std::int64_t m_born = 0;
@@ -126,7 +126,6 @@ private:
   CoupledStep m_last;
   bool m_time_stages = false;
   soil::Soil m_soil;
-  core::Grid<float> m_soil_bed;  ///< the bed above the solver datum, for contact with the soil
 };
 
 }  // namespace rainflood::pipeline

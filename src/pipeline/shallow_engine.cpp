@@ -77,8 +77,7 @@ public:
     const auto t1 = std::chrono::steady_clock::now();
     if (m_time_stages) out.seconds.rain = std::chrono::duration<double>(t1 - t0).count();
     const double lag = m_time - m_solver->time();
-    const double wait = m_soil.active() ? std::min(m_solver->stable_dt(), soil::k_soil_interval_s) : m_solver->stable_dt();
-    if (lag + dt > wait) catch_up(out);
+    if (lag + dt > m_soil.catch_up_within(m_solver->stable_dt())) catch_up(out);
     const WaterBalance b = balance_without_flight();
     if (!b.closes()) {
       std::ostringstream msg;
@@ -101,9 +100,7 @@ public:
     out.y = p.y;
     out.z.resize(p.size());
     for (std::size_t i = 0; i < p.size(); ++i) {
-      const int ix = std::clamp(static_cast<int>(p.x[i] / m_terrain.dx), 0, m_terrain.nx() - 1);
-      const int iy = std::clamp(static_cast<int>(p.y[i] / m_terrain.dy), 0, m_terrain.ny() - 1);
-      out.z[i] = m_terrain.elevation.at(ix, iy) + p.d[i];
+      out.z[i] = m_terrain.elevation.data[terrain::cell_of(m_terrain, p.x[i], p.y[i])] + p.d[i];
     }
     out.radius_m = static_cast<float>(0.5 * m_solver->resolution_m());
     return out;

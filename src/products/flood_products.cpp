@@ -11,10 +11,9 @@ core::Grid<float> cell_speed(const terrain::Terrain& t, const sph::ParticleBatch
   core::Grid<double> sum(t.nx(), t.ny(), 0.0);
   core::Grid<int> count(t.nx(), t.ny(), 0);
   for (std::size_t i = 0; i < p.size(); ++i) {
-    const int cx = std::clamp(static_cast<int>(std::floor(p.x[i] / t.dx)), 0, t.nx() - 1);
-    const int cy = std::clamp(static_cast<int>(std::floor(p.y[i] / t.dy)), 0, t.ny() - 1);
-    sum.at(cx, cy) += std::hypot(p.vx[i], p.vy[i]);
-    ++count.at(cx, cy);
+    const std::size_t c = terrain::cell_of(t, p.x[i], p.y[i]);
+    sum.data[c] += std::hypot(p.vx[i], p.vy[i]);
+    ++count.data[c];
   }
   core::Grid<float> out(t.nx(), t.ny(), 0.0f);
   for (std::size_t c = 0; c < out.size(); ++c) {

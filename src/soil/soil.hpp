@@ -8,6 +8,7 @@
 //     A cell's capacity over a step follows the ponded curve from its own cumulative infiltration F
 //     (the implicit equation, solved to round-off), so the unponded phase (rain slower than the
 //     capacity: all of it enters) and ponding come out of min(capacity, water) as in Mein and Larson.
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -80,6 +81,11 @@ public:
   Soil(SoilParameters params, const core::Grid<std::uint8_t>& valid, double cell_area_m2);
 
   [[nodiscard]] bool active() const { return m_params.model != LossModel::None; }
+  /// How long an engine may leave its flow (and so the soil) waiting [s]: its stable step, and with an
+  /// active soil at most k_soil_interval_s.
+  [[nodiscard]] double catch_up_within(double stable_dt_s) const {
+    return active() ? std::min(stable_dt_s, k_soil_interval_s) : stable_dt_s;
+  }
   [[nodiscard]] LossModel model() const { return m_params.model; }
   /// The most each cell can take over the next dt [s], from what it has taken so far [counts].
   [[nodiscard]] core::Grid<physics::VolumeCount> capacity(double dt_s) const;

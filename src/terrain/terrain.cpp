@@ -1,6 +1,7 @@
 #include "terrain/terrain.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 namespace rainflood::terrain {
@@ -21,6 +22,12 @@ TerrainStats compute_stats(const Terrain& t) {
   s.min_elevation = s.valid_cells ? lo : 0.0;
   s.max_elevation = s.valid_cells ? hi : 0.0;
   return s;
+}
+
+std::size_t cell_of(const Terrain& t, double x, double y) {
+  const int ix = std::clamp(static_cast<int>(std::floor(x / t.dx)), 0, t.nx() - 1);
+  const int iy = std::clamp(static_cast<int>(std::floor(y / t.dy)), 0, t.ny() - 1);
+  return t.elevation.index(ix, iy);
 }
 
 core::Grid<float> dry_surface(const Terrain& t) {

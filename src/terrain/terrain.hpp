@@ -40,6 +40,9 @@ struct TerrainStats {
 
 TerrainStats compute_stats(const Terrain& t);
 
+/// The index of the cell holding the local point (x, y) [m], clamped into the grid.
+std::size_t cell_of(const Terrain& t, double x, double y);
+
 /// The dry collision surface of the rain: the elevations [m], NaN at nodata.
 core::Grid<float> dry_surface(const Terrain& t);
 
