@@ -75,8 +75,12 @@ struct ViewArgs {
   double exaggeration = 1.0;         ///< vertical
   double drop_scale = 40.0;          ///< drawn streak width / drop diameter
   double azimuth_deg = -60.0;
-  double elevation_deg = 35.0;
+  double elevation_deg = 20.0;
   double distance_m = 0.0;           ///< 0 = frame the whole DEM
+  std::string water_colours = "shaded";  ///< "shaded" (Fresnel, absorption) or "depth" (the report's depth colours and a legend)
+  double depth_top_m = 0.0;          ///< the depth colours' top [m]; 0 = a round ceiling of the deepest water so far
+  std::string replay;                ///< render: a finished run's flood.nc to draw instead of simulating
+  double frames_per_hour = 0;        ///< render: frames per simulated hour (a time-lapse); 0 = --every decides
 };
 
 int run_render(const ViewArgs& args, const std::string& command_line);

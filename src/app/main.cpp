@@ -108,7 +108,8 @@ int main(int argc, char** argv) {
   app::ViewArgs render_args, preview_args;
   preview_args.frames = 0;
   auto add_view_options = [](CLI::App* cmd, app::ViewArgs& v, bool headless) {
-    cmd->add_option("scenario", v.run.scenario_file, "scenario TOML file, as for run")->required();
+    auto* scenario = cmd->add_option("scenario", v.run.scenario_file, headless ? "scenario TOML file, as for run (or --replay)" : "scenario TOML file, as for run");
+    if (!headless) scenario->required();
     cmd->add_option("--set", v.run.set, "section.key=value for any scenario parameter (repeatable)");
     cmd->add_option("--every", v.every, "coupled steps between frames")->capture_default_str();
     cmd->add_option("--frames", v.frames, headless ? "frames to write" : "stop after this many frames (0 = until the window closes)")
@@ -125,10 +126,15 @@ int main(int argc, char** argv) {
     cmd->add_option("--azimuth", v.azimuth_deg, "camera azimuth, degrees counter-clockwise from east")->capture_default_str();
     cmd->add_option("--elevation", v.elevation_deg, "camera elevation above the horizon [degrees]")->capture_default_str();
     cmd->add_option("--distance", v.distance_m, "camera distance from the DEM's centre [m] (0 = frame the DEM)")->capture_default_str();
+    cmd->add_option("--water-colours", v.water_colours, "shaded (reflection and absorption) or depth (the report's depth colours, with a legend)")
+        ->capture_default_str();
+    cmd->add_option("--depth-top", v.depth_top_m, "the depth colours' top [m] (0 = a round ceiling of the deepest water so far)")->capture_default_str();
     if (!headless) cmd->add_option("--screenshot", v.screenshot, "write the window's last frame to this PNG (with --frames)");
     if (headless) {
       cmd->add_option("--out", v.out_dir, "folder for frame_00000.png ...")->capture_default_str();
       cmd->add_flag("--video", v.video, "also assemble preview.mp4 with ffmpeg (it must be installed)");
+      cmd->add_option("--per-hour", v.frames_per_hour, "frames per simulated hour, for a time-lapse (instead of --every)")->capture_default_str();
+      cmd->add_option("--replay", v.replay, "draw a finished run's flood.nc (its depth slices; --every K: every K-th slice) instead of simulating");
     }
   };
   auto* render = cli.add_subcommand("render", "headless PNG frames of a run (EGL: the GPU's, or Mesa's software renderer)");

@@ -57,6 +57,50 @@ TEST(Render, WritesHeadlessFramesThatGdalReads) {
   EXPECT_FALSE(std::equal(frames[1].begin(), frames[1].end(), frames[2].begin())) << "frames 1 and 2 are the same picture";
 }
 
+TEST(Render, AReplayOfFloodNcGivesTheLiveRunsImage) {
+  // A short heavy storm on the small valley, run to a flood.nc (one slice at 180 s); the live render's
+  // frame at 180 s and the replay of that slice, both without rain, splashes and overlay, read back
+  // with GDAL: the same picture, pixel for pixel, with water in it.
+  TempDir dir("replay");
+  const std::string storm = " --set dem.path=" + test_support::quoted(k_sample) + k_small_flow +
+                            " --set run.end_hours=0.05 --set run.output_every_s=180 --set rain.intensity_mm_h=500";
+  const auto run = test_support::run_command(k_exe + " run " + test_support::quoted(k_demo) + storm + " --out " + test_support::quoted(dir / "run"));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const std::string view = " --no-rain --no-splashes --no-overlay --width 320 --height 180";
+  const auto live = test_support::run_command(k_exe + " render " + test_support::quoted(k_demo) + storm + view +
+                                              " --frames 2 --every 1800 --out " + test_support::quoted(dir / "live"));
+  ASSERT_EQ(live.exit_code, 0) << live.output;
+  const auto replay = test_support::run_command(k_exe + " render --replay " + test_support::quoted(dir / "run" / "flood.nc") + view +
+                                                " --frames 1 --out " + test_support::quoted(dir / "replay"));
+  ASSERT_EQ(replay.exit_code, 0) << replay.output;
+  EXPECT_NE(replay.output.find("replaying"), std::string::npos) << replay.output;
+  int w = 0, h = 0;
+  const auto dry = read_rgb(dir / "live" / "frame_00000.png", w, h);
+  const auto wet = read_rgb(dir / "live" / "frame_00001.png", w, h);
+  const auto again = read_rgb(dir / "replay" / "frame_00000.png", w, h);
+  ASSERT_FALSE(dry.empty());
+  ASSERT_EQ(wet.size(), again.size());
+  std::size_t water = 0, differ = 0;
+  for (std::size_t p = 0; p < wet.size() / 3; ++p) {
+    int d_water = 0, d_replay = 0;
+    for (int c = 0; c < 3; ++c) {
+      d_water = std::max(d_water, std::abs(static_cast<int>(wet[3 * p + c]) - static_cast<int>(dry[3 * p + c])));
+      d_replay = std::max(d_replay, std::abs(static_cast<int>(wet[3 * p + c]) - static_cast<int>(again[3 * p + c])));
+    }
+    water += d_water > 3;
+    differ += d_replay > 1;
+  }
+  EXPECT_GT(water, 200u) << "the frame at 180 s shows water (0.67 m deep at most)";
+  EXPECT_EQ(differ, 0u) << "the replay's picture is the live run's";
+  // A missing file and two sources get one line each.
+  for (const std::string& bad : {std::string(" --replay /no/such/flood.nc"), " " + test_support::quoted(k_demo) + " --replay /no/such/flood.nc"}) {
+    const auto r = test_support::run_command(k_exe + " render" + bad + " --out " + test_support::quoted(dir / "bad"));
+    EXPECT_NE(r.exit_code, 0) << bad;
+    EXPECT_NE(r.output.find("/no/such/flood.nc"), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << "one line: " << r.output;
+  }
+}
+
 TEST(Render, BadInputGetsOneLine) {
   TempDir out("render-bad");
   for (const std::string& bad : {std::string("--frames 0"), std::string("--width 4"), std::string("--environment /no/such/sky.png"),

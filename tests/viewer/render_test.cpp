@@ -7,6 +7,8 @@
 #include <memory>
 
 #include "viewer/gl/gl_context.hpp"
+#include "report/palettes.hpp"
+#include "report/quicklook.hpp"
 #include "viewer/gl/scene_renderer.hpp"
 
 using namespace rainflood;
@@ -154,4 +156,83 @@ TEST_F(Headless, RainColourFollowsTheEnvironmentAsThePrtPredicts) {
     ++k;
   }
   EXPECT_GT(measured_ratio[1], 1.5 * measured_ratio[0]) << "a red sky makes redder rain";
+}
+
+TEST_F(Headless, TheSkyIsInTheDefaultFrame) {
+  // The default camera (elevation 20 degrees, the view tilted up so the horizon shows): the top row's
+  // centre pixel is the environment's sky in that ray's direction, and that ray points above the horizon.
+  const int n = 40;
+  const terrain::Terrain t = plane(n, 10.0);
+  const EnvironmentMap env = default_environment();
+  SceneRenderer r(t, env, {});
+  OrbitCamera cam;
+  cam.target = r.centre();
+  cam.distance = 1.9 * r.radius();
+  const int w = 320, h = 180;
+  const auto px = render(r, FrameData{}, cam, w, h);
+  constexpr double deg = 3.14159265358979 / 180;
+  const double a = (cam.azimuth_deg + 180) * deg;  // the camera looks away from its azimuth
+  const double tan_half = std::tan(0.5 * cam.fov_deg * deg);
+  // The direction through the top row's centre pixel: the view's forward vector turned up by the
+  // pixel's angle in the image plane.
+  const double p = cam.view_pitch_deg() * deg;
+  const Eigen::Vector3d forward(std::cos(-p) * std::cos(a), std::cos(-p) * std::sin(a), std::sin(-p));
+  const Eigen::Vector3d up(-std::sin(-p) * std::cos(a), -std::sin(-p) * std::sin(a), std::cos(-p));
+  const Eigen::Vector3d ray = (forward + tan_half * (1.0 - 1.0 / h) * up).normalized();
+  ASSERT_GT(ray.z(), 0.0);
+  const Eigen::Vector3d sky = env.sample(ray);
+  const std::size_t centre = static_cast<std::size_t>(w / 2);  // row 0 is the top (read_rgba flips)
+  for (int c = 0; c < 3; ++c) {
+    const double expected = 255.0 * std::pow(sky(c), 1.0 / 2.2);
+    EXPECT_NEAR(px[4 * centre + c], expected, 6.0) << "channel " << c;
+  }
+  // And the sky is bluer than it is red, and brighter than the land below the horizon (bottom row).
+  EXPECT_GT(px[4 * centre + 2], px[4 * centre]);
+  const std::size_t bottom = static_cast<std::size_t>(h - 1) * w + 5;
+  EXPECT_GT(px[4 * centre] + px[4 * centre + 1] + px[4 * centre + 2], px[4 * bottom] + px[4 * bottom + 1] + px[4 * bottom + 2] + 60);
+}
+
+TEST_F(Headless, DepthColoursFollowTheReportsLegendAndTheShoreFadesIn) {
+  const int n = 40;
+  const terrain::Terrain t = plane(n, 1.0);
+  RenderOptions opt;
+  opt.colour_by_depth = true;
+  opt.depth_top_m = 1.0;
+  SceneRenderer r(t, default_environment(), opt);
+  OrbitCamera top;
+  top.target = Eigen::Vector3d(20, 20, 0);
+  top.fov_deg = 0;
+  top.distance = 20;
+  // Columns 0-9: 0.75 m; 10-19: 0.25 m; 20-29: a shore film of 1.5 x the wet threshold; 30-39: dry.
+  core::Grid<float> depth(n, n, 0.0f);
+  const float film = static_cast<float>(1.5 * opt.wet_threshold_m);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < 30; ++i) depth.at(i, j) = i < 10 ? 0.75f : (i < 20 ? 0.25f : film);
+  const int w = 200, h = 200;
+  FrameData dry, wet;
+  wet.depth = &depth;
+  const auto a = render(r, dry, top, w, h);
+  const auto b = render(r, wet, top, w, h);
+  EXPECT_DOUBLE_EQ(r.depth_top(), 1.0);
+  auto pixel = [&](const std::vector<std::uint8_t>& img, double east_m, double south_m, int c) {
+    const int x = static_cast<int>(east_m / 40.0 * w), y = static_cast<int>(south_m / 40.0 * h);
+    return static_cast<double>(img[4 * (static_cast<std::size_t>(y) * w + x) + c]);
+  };
+  const std::vector<report::RampStop> ramp = report::scaled(report::depth_ramp(), 0.0, 1.0);
+  for (double d : {0.75, 0.25}) {
+    const double east = d > 0.5 ? 5.0 : 15.0;
+    const report::Rgb expected = report::ramp_colour(ramp, d);
+    // Seen straight down: the legend's colour, plus the sky's 2 % reflection at normal incidence (x 0.3).
+    EXPECT_NEAR(pixel(b, east, 20, 0), 255 * expected.r, 8) << "red at " << d << " m";
+    EXPECT_NEAR(pixel(b, east, 20, 1), 255 * expected.g, 8) << "green at " << d << " m";
+    EXPECT_NEAR(pixel(b, east, 20, 2), 255 * expected.b, 8) << "blue at " << d << " m";
+  }
+  // The shore film: partly there (smoothstep over 1 to 2.5 thresholds: 26 % at 1.5), between the dry
+  // bed and the full colour of the same depth.
+  const report::Rgb film_colour = report::ramp_colour(ramp, film);
+  const double bed = pixel(a, 25, 20, 2), shown = pixel(b, 25, 20, 2), full = 255 * film_colour.b;
+  EXPECT_GT(std::abs(shown - bed), 3.0) << "the film is drawn";
+  EXPECT_LT(std::abs(shown - bed), 0.6 * std::abs(full - bed)) << "but faded towards the bed";
+  // Dry: the bed, untouched.
+  for (int c = 0; c < 3; ++c) EXPECT_EQ(pixel(b, 35, 20, c), pixel(a, 35, 20, c));
 }

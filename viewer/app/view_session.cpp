@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "core/error.hpp"
@@ -22,6 +23,11 @@ void check_viewer_args(const ViewArgs& a, bool preview) {
   if (!(a.elevation_deg >= 2 && a.elevation_deg <= 89)) throw ConfigError(fmt::format("--elevation {}: expected 2 to 89 degrees", a.elevation_deg));
   if (!a.environment.empty() && !std::filesystem::is_regular_file(a.environment))
     throw ConfigError("--environment " + a.environment + ": no such file; expected an equirectangular PNG");
+  if (a.water_colours != "shaded" && a.water_colours != "depth")
+    throw ConfigError("--water-colours " + a.water_colours + ": expected shaded or depth");
+  if (!(a.depth_top_m >= 0) || !std::isfinite(a.depth_top_m)) throw ConfigError(fmt::format("--depth-top {}: expected >= 0 m (0 = automatic)", a.depth_top_m));
+  if (!(a.frames_per_hour >= 0) || a.frames_per_hour > 3.6e5)
+    throw ConfigError(fmt::format("--per-hour {}: expected 0 (use --every) to 360000 frames per simulated hour", a.frames_per_hour));
   if (a.distance_m < 0) throw ConfigError(fmt::format("--distance {}: expected >= 0 m (0 = frame the DEM)", a.distance_m));
 }
 
@@ -29,21 +35,57 @@ void check_viewer_args(const ViewArgs& a, bool preview) {
 
 namespace rainflood::viewer {
 
-ViewSession::ViewSession(const app::ViewArgs& a) : m_setup(app::set_up_run(a.run)) {
+std::string clock_text(double seconds) {
+  const auto s = static_cast<long long>(std::floor(std::max(0.0, seconds) + 1e-6));
+  return fmt::format("{:02d}:{:02d}:{:02d}", s / 3600, (s / 60) % 60, s % 60);
+}
+
+RenderOptions render_options(const app::ViewArgs& a) {
   RenderOptions opt;
   opt.vertical_exaggeration = a.exaggeration;
   opt.drop_scale = a.drop_scale;
   opt.show_particles = a.particles;
   opt.rain = !a.no_rain;
   opt.splashes = !a.no_splashes;
+  opt.colour_by_depth = a.water_colours == "depth";
+  opt.depth_top_m = a.depth_top_m;
+  return opt;
+}
+
+OrbitCamera view_camera(const app::ViewArgs& a, const SceneRenderer& renderer, double aspect) {
+  OrbitCamera c;
+  c.target = renderer.centre();
+  c.azimuth_deg = a.azimuth_deg;
+  c.elevation_deg = a.elevation_deg;
+  if (a.distance_m > 0) {
+    c.distance = a.distance_m;
+    return c;
+  }
+  // The nearest distance (in steps of 4 %) at which the terrain's box lies within 94 % of the frame.
+  const Eigen::Vector3d half = renderer.half_extent();
+  for (c.distance = 0.8 * renderer.radius(); c.distance < 8 * renderer.radius(); c.distance *= 1.04) {
+    const Eigen::Matrix4f vp = c.view_projection(aspect);
+    bool inside = true;
+    for (int k = 0; k < 8 && inside; ++k) {
+      // The box's floor, and its roof drawn in to half its width (terrain rises away from its edges).
+      const double in = (k & 4) ? 0.5 : 1.0;
+      const Eigen::Vector3d corner =
+          c.target + Eigen::Vector3d((k & 1) ? in * half.x() : -in * half.x(), (k & 2) ? in * half.y() : -in * half.y(), (k & 4) ? half.z() : -half.z());
+      const Eigen::Vector4f p = vp * Eigen::Vector4f(static_cast<float>(corner.x()), static_cast<float>(corner.y()), static_cast<float>(corner.z()), 1.0f);
+      inside = p.w() > 0 && std::abs(p.x() / p.w()) < 0.94f && std::abs(p.y() / p.w()) < 0.94f;
+    }
+    if (inside) break;
+  }
+  return c;
+}
+
+ViewSession::ViewSession(const app::ViewArgs& a) : m_setup(app::set_up_run(a.run)) {
+  const RenderOptions opt = render_options(a);
   const EnvironmentMap env = a.environment.empty() ? default_environment() : read_environment_png(a.environment);
   const terrain::Terrain& t = m_setup.dem->terrain;
   m_renderer = std::make_unique<SceneRenderer>(t, env, opt);
   m_builder = std::make_unique<FrameBuilder>(t, *m_renderer, m_setup.scenario.drop_diameter_mm * 1e-3);
-  m_camera.target = m_renderer->centre();
-  m_camera.distance = a.distance_m > 0 ? a.distance_m : 2.2 * m_renderer->radius();
-  m_camera.azimuth_deg = a.azimuth_deg;
-  m_camera.elevation_deg = a.elevation_deg;
+  m_camera = view_camera(a, *m_renderer, static_cast<double>(a.width) / a.height);
   m_end = m_setup.scenario.end_hours * 3600.0;
   show_overlay = !a.no_overlay;
   m_setup.engine->set_stage_timing(true);
@@ -74,9 +116,9 @@ void ViewSession::draw(int frame, int width, int height) {
   m_last_frame = t1;
   std::string overlay;
   if (show_overlay)
-    overlay = fmt::format("FPS {:.1f}  t = {:.1f} s\nSPH particles {}  drops {}  splashes {}\n"
+    overlay = fmt::format("t = {}  FPS {:.1f}\nSPH particles {}  drops {}  splashes {}\n"
                           "rain+CD {:.1f} ms  SPH {:.1f} ms  carpet {:.1f} ms\nsplashes+read {:.1f} ms  draw {:.1f} ms",
-                          m_fps, m_setup.engine->time(), m_setup.engine->particle_count(), m_builder->drop_count(),
+                          clock_text(m_setup.engine->time()), m_fps, m_setup.engine->particle_count(), m_builder->drop_count(),
                           m_builder->live_splashes(), 1e3 * m_stages.rain, 1e3 * m_stages.sph, 1e3 * m_stages.carpet,
                           1e3 * m_splash_s, 1e3 * m_draw_s);
   m_renderer->draw(m_builder->frame_data(overlay), m_camera, width, height);

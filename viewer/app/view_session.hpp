@@ -20,6 +20,15 @@ void check_viewer_args(const ViewArgs& a, bool preview);
 
 namespace rainflood::viewer {
 
+/// Simulated time as hh:mm:ss (the overlay's clock).
+std::string clock_text(double seconds);
+
+/// The renderer's options from the command's.
+RenderOptions render_options(const app::ViewArgs& args);
+/// The orbit camera of the command's options: unless --distance is given, at the nearest distance that
+/// holds the terrain's box in the frame of this width / height.
+OrbitCamera view_camera(const app::ViewArgs& args, const SceneRenderer& renderer, double aspect);
+
 class ViewSession {
 public:
   /// Needs a current GL context.
@@ -30,6 +39,8 @@ public:
   void draw(int frame, int width, int height);
   [[nodiscard]] double time() const { return m_setup.engine->time(); }
   [[nodiscard]] double end_time() const { return m_end; }
+  /// [s] of one coupled step (run.rain_dt_s).
+  [[nodiscard]] double coupled_step_s() const { return m_setup.scenario.rain_dt_s; }
   [[nodiscard]] pipeline::FlowEngine& run() { return *m_setup.engine; }
   [[nodiscard]] SceneRenderer& renderer() { return *m_renderer; }
   [[nodiscard]] OrbitCamera& camera() { return m_camera; }

@@ -17,9 +17,18 @@ Eigen::Vector3d OrbitCamera::eye() const {
   return target + distance * Eigen::Vector3d(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
 }
 
+double OrbitCamera::view_pitch_deg() const {
+  const double horizon_pitch = std::atan(0.76 * std::tan(0.5 * fov_deg * k_deg)) / k_deg;
+  return std::min(elevation_deg, std::max(horizon_pitch, elevation_deg - 10.0));
+}
+
 Eigen::Matrix4f OrbitCamera::view_projection(double aspect) const {
   const Eigen::Vector3d e = eye();
-  const Eigen::Vector3d f = (target - e).normalized();
+  Eigen::Vector3d f = (target - e).normalized();
+  if (fov_deg > 0) {  // the same azimuth, tilted up to view_pitch_deg()
+    const double a = azimuth_deg * k_deg, p = view_pitch_deg() * k_deg;
+    f = -Eigen::Vector3d(std::cos(p) * std::cos(a), std::cos(p) * std::sin(a), std::sin(p));
+  }
   const Eigen::Vector3d up_hint = std::abs(f.z()) > 0.999 ? Eigen::Vector3d(0, 1, 0) : Eigen::Vector3d(0, 0, 1);
   const Eigen::Vector3d s = f.cross(up_hint).normalized();
   const Eigen::Vector3d u = s.cross(f);

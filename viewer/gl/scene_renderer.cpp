@@ -5,7 +5,11 @@
 #include <cmath>
 #include <numbers>
 
+#include <fmt/format.h>
+
 #include "core/error.hpp"
+#include "report/palettes.hpp"
+#include "report/quicklook.hpp"
 #include "viewer/gl/gl.hpp"
 #include "viewer/gl/overlay_font.hpp"
 #include "viewer/gl/png_writer.hpp"
@@ -64,9 +68,13 @@ vec3 ramp(float t) {
   if (t < 0.75) return mix(c1, c2, (t - 0.4) / 0.35);
   return mix(c2, c3, (t - 0.75) / 0.25);
 }
+uniform vec3 sun;  // unit, towards the sun (k_sun_direction)
 void main() {
-  vec3 sun = normalize(vec3(-0.5, 0.5, 0.7071));  // hillshade: azimuth 315 deg, altitude 45 deg
-  float shade = 0.3 + 0.7 * max(dot(normalize(n), sun), 0.0);
+  // Hillshade against flat ground, squared for contrast (a slope of 10 degrees towards the sun is a
+  // third brighter than the flat, one away a third darker), plus the sky's light, less on steep slopes.
+  vec3 nn = normalize(n);
+  float direct = max(dot(nn, sun), 0.0) / sun.z;
+  float shade = 0.78 * direct * direct + 0.22 * (0.5 + 0.5 * nn.z);
   colour = to_screen(ramp(clamp(h, 0.0, 1.0)) * shade, 1.0);
 })";
 
@@ -112,10 +120,22 @@ in vec3 n;
 in float h;  // the depth [m]
 uniform vec3 eye;
 uniform float wet;
+uniform int by_depth;          // 1: the depth ramp instead of the water's shading
+uniform int ramp_n;            // stops of the ramp (at most 8)
+uniform float ramp_at[8];      // [m], ascending
+uniform vec3 ramp_srgb[8];     // the report's legend colours, sRGB 0..1
 out vec4 colour;
+vec3 depth_colour(float d) {
+  vec3 c = ramp_srgb[0];
+  for (int k = 1; k < ramp_n; ++k)
+    if (d > ramp_at[k - 1]) c = mix(ramp_srgb[k - 1], ramp_srgb[k], clamp((d - ramp_at[k - 1]) / (ramp_at[k] - ramp_at[k - 1]), 0.0, 1.0));
+  return pow(c, vec3(2.2));
+}
 void main() {
   float d = h;
   if (d < wet) discard;
+  // The shore: the water fades in over the first 1.5 thresholds of depth, so a lake's edge is soft.
+  float shore = smoothstep(wet, 2.5 * wet, d);
   vec3 nn = normalize(n);
   vec3 v = normalize(wpos - eye);
   float c = clamp(-dot(v, nn), 0.0, 1.0);
@@ -126,8 +146,13 @@ void main() {
   float transmitted = exp(-d / 0.4);
   vec3 scattered = vec3(0.02, 0.09, 0.14) + 0.3 * env(refract(v, nn, 1.0 / 1.333)) * vec3(0.25, 0.55, 0.65);
   vec3 src = fresnel * reflected + (1.0 - fresnel) * (1.0 - transmitted) * scattered;
-  // Premultiplied: the framebuffer (the bed) keeps (1 - fresnel) x transmitted of its light.
-  colour = vec4(pow(max(src, vec3(0.0)), vec3(1.0 / 2.2)), 1.0 - (1.0 - fresnel) * transmitted);
+  float alpha = 1.0 - (1.0 - fresnel) * transmitted;
+  if (by_depth == 1) {  // the legend's colour, lit a little by the sky's reflection
+    src = depth_colour(d) * (0.85 + 0.15 * c) + 0.3 * fresnel * reflected;
+    alpha = 1.0;
+  }
+  // Premultiplied: the framebuffer (the bed) keeps 1 - alpha of its light.
+  colour = vec4(pow(max(src, vec3(0.0)), vec3(1.0 / 2.2)) * shore, alpha * shore);
 })";
 
 constexpr const char* k_particle_vs = R"(#version 330 core
@@ -416,6 +441,10 @@ Eigen::Vector3d SceneRenderer::centre() const {
           0.5 * (m_top - m_base) * m_options.vertical_exaggeration};
 }
 
+Eigen::Vector3d SceneRenderer::half_extent() const {
+  return {0.5 * m_terrain.dx * m_terrain.nx(), 0.5 * m_terrain.dy * m_terrain.ny(), 0.5 * (m_top - m_base) * m_options.vertical_exaggeration};
+}
+
 double SceneRenderer::radius() const { return 0.5 * std::hypot(m_terrain.dx * m_terrain.nx(), m_terrain.dy * m_terrain.ny()); }
 
 void SceneRenderer::set_environment(const EnvironmentMap& environment) {
@@ -561,6 +590,8 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
   glDepthFunc(GL_LEQUAL);
   glUseProgram(g.terrain);
   glUniformMatrix4fv(at(g.terrain, "vp"), 1, GL_FALSE, vp.data());
+  const Eigen::Vector3f sun = k_sun_direction.normalized().cast<float>();
+  glUniform3fv(at(g.terrain, "sun"), 1, sun.data());
   glBindVertexArray(g.terrain_vao);
   glDrawElements(GL_TRIANGLES, g.mesh_indices, GL_UNSIGNED_INT, nullptr);
 
@@ -579,6 +610,14 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
     glDrawArrays(GL_POINTS, 0, static_cast<GLsizei>(f.particle_xyz->size() / 3));
   } else if (m_options.water && f.depth) {
     update_water(*f.depth);
+    if (m_options.depth_top_m > 0) {
+      m_depth_top = m_options.depth_top_m;
+    } else {
+      float deepest = 0;
+      for (float d : f.depth->data)
+        if (std::isfinite(d)) deepest = std::max(deepest, d);
+      m_depth_top = std::max(m_depth_top, report::nice_ceiling(std::max(0.1, static_cast<double>(deepest))));
+    }
     glUseProgram(g.water);
     glUniform1i(at(g.water, "env_map"), 0);
     glActiveTexture(GL_TEXTURE2);
@@ -593,6 +632,19 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
     glUniformMatrix4fv(at(g.water, "vp"), 1, GL_FALSE, vp.data());
     glUniform3fv(at(g.water, "eye"), 1, eye.data());
     glUniform1f(at(g.water, "wet"), static_cast<float>(m_options.wet_threshold_m));
+    const std::vector<report::RampStop> ramp = report::scaled(report::depth_ramp(), 0.0, m_depth_top);
+    const int stops = static_cast<int>(std::min<std::size_t>(ramp.size(), 8));
+    std::vector<float> at_m(8, 0.0f), srgb(24, 0.0f);
+    for (int k = 0; k < stops; ++k) {
+      at_m[k] = static_cast<float>(ramp[k].value);
+      srgb[3 * k] = static_cast<float>(ramp[k].colour.r);
+      srgb[3 * k + 1] = static_cast<float>(ramp[k].colour.g);
+      srgb[3 * k + 2] = static_cast<float>(ramp[k].colour.b);
+    }
+    glUniform1i(at(g.water, "by_depth"), m_options.colour_by_depth ? 1 : 0);
+    glUniform1i(at(g.water, "ramp_n"), stops);
+    glUniform1fv(at(g.water, "ramp_at"), 8, at_m.data());
+    glUniform3fv(at(g.water, "ramp_srgb"), 8, srgb.data());
     glBindVertexArray(g.water_vao);
     glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
     glDrawElements(GL_TRIANGLES, g.mesh_indices, GL_UNSIGNED_INT, nullptr);
@@ -672,10 +724,55 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
     glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
     glEnable(GL_DEPTH_TEST);
   }
+  if (m_options.colour_by_depth && m_options.water && !m_options.show_particles && !f.overlay.empty()) draw_depth_legend(width, height);
   glDisable(GL_BLEND);
   glBindVertexArray(0);
   const GLenum err = glGetError();
   if (err != GL_NO_ERROR) throw Error("viewer: OpenGL error " + std::to_string(err) + " while drawing a frame");
+}
+
+/// The depth colours' legend in the lower right corner: a bar of the ramp (drawn by scissored clears)
+/// and its ticks in metres.
+void SceneRenderer::draw_depth_legend(int width, int height) {
+  Gl& g = *m_gl;
+  const int scale = height >= 600 ? 2 : 1;
+  const int bar_w = 14 * scale, bar_h = std::min(height / 3, 160 * scale), margin = 16;
+  const int x0 = width - margin - bar_w - 60 * scale, y0 = margin + 10 * scale;
+  const std::vector<report::RampStop> ramp = report::scaled(report::depth_ramp(), 0.0, m_depth_top);
+  glEnable(GL_SCISSOR_TEST);
+  glScissor(x0 - 4, y0 - 4, bar_w + 8, bar_h + 8);
+  glClearColor(0.1f, 0.1f, 0.1f, 1.0f);
+  glClear(GL_COLOR_BUFFER_BIT);
+  const int steps = 32;
+  for (int k = 0; k < steps; ++k) {
+    const report::Rgb c = report::ramp_colour(ramp, (k + 0.5) / steps * m_depth_top);
+    const int ya = y0 + bar_h * k / steps, yb = y0 + bar_h * (k + 1) / steps;
+    glScissor(x0, ya, bar_w, yb - ya);
+    glClearColor(static_cast<float>(c.r), static_cast<float>(c.g), static_cast<float>(c.b), 1.0f);
+    glClear(GL_COLOR_BUFFER_BIT);
+  }
+  glDisable(GL_SCISSOR_TEST);
+  glClearColor(0, 0, 0, 1);
+  // Ticks at the top, the middle and zero, in metres.
+  glDisable(GL_DEPTH_TEST);
+  glUseProgram(g.overlay);
+  glUniform1i(at(g.overlay, "text"), 0);
+  glBindTexture(GL_TEXTURE_2D, g.text_tex);
+  glBindVertexArray(g.empty_vao);
+  const auto fw = static_cast<float>(width), fh = static_cast<float>(height);
+  auto label = [&](const std::string& text, int x_px, int y_centre_px) {
+    const TextImage img = render_text(text, scale);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, img.width, img.height, 0, GL_RGBA, GL_UNSIGNED_BYTE, img.rgba.data());
+    const float lx = -1 + 2.0f * static_cast<float>(x_px) / fw;
+    const float ly = -1 + 2.0f * (static_cast<float>(y_centre_px) - 0.5f * static_cast<float>(img.height)) / fh;
+    glUniform4f(at(g.overlay, "rect"), lx, ly, lx + 2.0f * static_cast<float>(img.width) / fw, ly + 2.0f * static_cast<float>(img.height) / fh);
+    glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+  };
+  label(fmt::format("{:g} m", m_depth_top), x0 + bar_w + 6, y0 + bar_h);
+  label(fmt::format("{:g}", 0.5 * m_depth_top), x0 + bar_w + 6, y0 + bar_h / 2);
+  label("0", x0 + bar_w + 6, y0);
+  label("depth", x0 - 2, y0 + bar_h + 14 * scale);
+  glEnable(GL_DEPTH_TEST);
 }
 
 OffscreenTarget::OffscreenTarget(int width, int height) : m_width(width), m_height(height) {

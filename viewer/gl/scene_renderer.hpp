@@ -31,6 +31,8 @@ struct RenderOptions {
   bool sky = true;                ///< the environment map as the background (else black)
   int max_mesh_side = 1024;       ///< terrain and water meshes are decimated to at most this many vertices a side
   double wet_threshold_m = 0.02;  ///< water thinner than this is not drawn (a film of a few particles on a slope)
+  bool colour_by_depth = false;   ///< the water in the report's depth colours, with a legend, instead of its shading
+  double depth_top_m = 0;         ///< the depth colours' top [m]; 0 = a round ceiling of the deepest water drawn so far
 };
 
 /// One splash: where a drop hit, the surface normal there, and the frame it started in.
@@ -75,12 +77,16 @@ public:
   /// The terrain's centre and half-diagonal in the world frame (for the camera).
   [[nodiscard]] Eigen::Vector3d centre() const;
   [[nodiscard]] double radius() const;
+  /// Half the terrain's box in the world frame (east, north, up) [m]: centre() +- this holds it.
+  [[nodiscard]] Eigen::Vector3d half_extent() const;
   [[nodiscard]] const RenderOptions& options() const { return m_options; }
   RenderOptions& options() { return m_options; }
   /// Replaces the environment map (the water's reflections, the sky and the rain's SH lighting).
   void set_environment(const EnvironmentMap& environment);
   [[nodiscard]] const ShColour& environment_sh() const { return m_env_sh; }
   [[nodiscard]] const DropTransfer& drop_transfer() const { return m_rtf; }
+  /// The depth colours' top [m] of the last frame drawn.
+  [[nodiscard]] double depth_top() const { return m_depth_top; }
   /// Draws into the bound framebuffer of width x height pixels.
   void draw(const FrameData& frame, const OrbitCamera& camera, int width, int height);
 
@@ -88,6 +94,7 @@ private:
   struct Gl;
   void build_terrain();
   void update_water(const core::Grid<float>& depth);
+  void draw_depth_legend(int width, int height);
 
   const terrain::Terrain& m_terrain;
   RenderOptions m_options;
@@ -96,6 +103,7 @@ private:
   float m_base = 0;  ///< lowest valid elevation [m]: world z = 0
   float m_top = 0;   ///< highest valid elevation [m]
   int m_stride = 1;
+  double m_depth_top = 0;  ///< [m] the depth colours' top
   std::unique_ptr<Gl> m_gl;
 };
 

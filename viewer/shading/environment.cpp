@@ -37,18 +37,26 @@ Eigen::Vector3d EnvironmentMap::sample(const Eigen::Vector3d& d) const {
 
 EnvironmentMap default_environment(int width, int height) {
   EnvironmentMap m{width, height, std::vector<float>(static_cast<std::size_t>(width) * height * 3)};
+  const Eigen::Vector3d sun = k_sun_direction.normalized();
+  const Eigen::Vector3d horizon(0.66, 0.70, 0.76), zenith(0.30, 0.40, 0.60);
   for (int v = 0; v < height; ++v) {
     const double elevation = k_pi / 2 - (v + 0.5) / height * k_pi;  // +pi/2 zenith
-    Eigen::Vector3d c;
-    if (elevation >= 0) {
-      const double t = std::sin(elevation);
-      c = Eigen::Vector3d(0.62, 0.66, 0.72) * (1 - t) + Eigen::Vector3d(0.32, 0.42, 0.62) * t;  // rain clouds, bluer above
-    } else {
-      const double t = std::min(1.0, -std::sin(elevation) * 4);
-      c = Eigen::Vector3d(0.30, 0.30, 0.28) * (1 - t) + Eigen::Vector3d(0.10, 0.11, 0.08) * t;  // ground
-    }
-    for (int u = 0; u < width; ++u)
+    for (int u = 0; u < width; ++u) {
+      const double azimuth = ((u + 0.5) / width - 0.5) * 2 * k_pi;  // as sample(): 0 = east
+      const Eigen::Vector3d d(std::cos(elevation) * std::cos(azimuth), std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
+      Eigen::Vector3d c;
+      if (elevation >= 0) {
+        // Rain clouds, bluer above, brighter towards the sun behind them (a halo and a bright core).
+        const double t = std::sqrt(std::sin(elevation));
+        const double angle = std::acos(std::clamp(d.dot(sun), -1.0, 1.0));
+        c = horizon * (1 - t) + zenith * t + Eigen::Vector3d(1.0, 0.92, 0.78) * (0.35 * std::exp(-angle * angle / 0.18) + 1.2 * std::exp(-angle * angle / 0.004));
+      } else {
+        // Distant land, hazy at the horizon, darker below.
+        const double t = std::min(1.0, -std::sin(elevation) * 6);
+        c = horizon * 0.8 * (1 - t) + Eigen::Vector3d(0.12, 0.14, 0.09) * t;
+      }
       for (int k = 0; k < 3; ++k) m.rgb[3 * (static_cast<std::size_t>(v) * width + u) + k] = static_cast<float>(c(k));
+    }
   }
   return m;
 }

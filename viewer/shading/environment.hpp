@@ -19,7 +19,12 @@ struct EnvironmentMap {
   [[nodiscard]] Eigen::Vector3d sample(const Eigen::Vector3d& d) const;
 };
 
-/// The built-in rainy sky: pale grey at the horizon, grey-blue at the zenith, dark brown-green ground.
+/// Where the terrain's sun light comes from (unit after normalising; x east, y north, z up): azimuth
+/// 315 degrees in the hillshade convention (from the north-west), altitude 45 degrees.
+inline const Eigen::Vector3d k_sun_direction{-0.5, 0.5, 0.70710678};
+
+/// The built-in rainy sky: pale grey at the horizon, grey-blue at the zenith, brighter towards the sun
+/// behind the clouds (k_sun_direction); below the horizon distant land, hazy at the horizon.
 EnvironmentMap default_environment(int width = 256, int height = 128);
 
 /// One colour in every direction (tests; a uniformly lit scene).
