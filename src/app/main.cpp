@@ -142,7 +142,8 @@ int main(int argc, char** argv) {
   auto* preview = cli.add_subcommand("preview", "a window that simulates and draws the run live");
   add_view_options(preview, preview_args, false);
   preview->footer("Controls: left mouse drag or arrow keys orbit; mouse wheel or +/- zoom; P SPH particles / carpet water;\n"
-                  "R rain; S splashes; O overlay; Space pause; Esc or Q quit.");
+                  "C shaded water / depth colours; R rain; S splashes; O overlay; ] faster, [ slower (coupled steps per frame);\n"
+                  "right click: depth and speed under the pointer; Space pause; Esc or Q quit.");
 
   try {
     cli.parse(argc, argv);

@@ -236,3 +236,42 @@ TEST_F(Headless, DepthColoursFollowTheReportsLegendAndTheShoreFadesIn) {
   // Dry: the bed, untouched.
   for (int c = 0; c < 3; ++c) EXPECT_EQ(pixel(b, 35, 20, c), pixel(a, 35, 20, c));
 }
+
+TEST(Picking, APixelGivesBackTheCellDrawnThere) {
+  // No GL needed: the renderer's ray march against the camera's projection. Each cell centre projected
+  // to the screen and picked back gives that cell (or a neighbour, where the ray grazes the slope);
+  // a pixel of sky gives none.
+  const int n = 40;
+  terrain::Terrain t = plane(n, 10.0);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) t.elevation.at(i, j) = 100.0f + 5.0f * std::sin(0.3f * static_cast<float>(i)) * std::cos(0.2f * static_cast<float>(j));
+  std::unique_ptr<GlContext> context;
+  try {
+    context = make_headless_context();
+  } catch (const std::exception& e) {
+    GTEST_SKIP() << "no headless OpenGL here (the renderer needs a context): " << e.what();
+  }
+  RenderOptions opt;
+  opt.vertical_exaggeration = 3;
+  SceneRenderer r(t, default_environment(), opt);
+  OrbitCamera cam;
+  cam.target = r.centre();
+  cam.distance = 1.9 * r.radius();
+  const double aspect = 16.0 / 9.0;
+  const Eigen::Matrix4f vp = cam.view_projection(aspect);
+  int tested = 0;
+  for (const auto& [ix, iy] : std::vector<std::pair<int, int>>{{20, 20}, {10, 12}, {30, 25}, {5, 35}, {33, 6}}) {
+    const Eigen::Vector3f w = r.world((ix + 0.5) * t.dx, (iy + 0.5) * t.dy, t.elevation.at(ix, iy));
+    const Eigen::Vector4f p = vp * Eigen::Vector4f(w.x(), w.y(), w.z(), 1.0f);
+    const double nx = p.x() / p.w(), ny = p.y() / p.w();
+    if (std::abs(nx) > 1 || std::abs(ny) > 1) continue;  // off screen
+    int px = -1, py = -1;
+    ASSERT_TRUE(r.pick_cell(cam, nx, ny, aspect, px, py)) << ix << ", " << iy;
+    EXPECT_LE(std::abs(px - ix), 1) << "cell (" << ix << ", " << iy << ") picked as (" << px << ", " << py << ")";
+    EXPECT_LE(std::abs(py - iy), 1) << "cell (" << ix << ", " << iy << ") picked as (" << px << ", " << py << ")";
+    ++tested;
+  }
+  EXPECT_GE(tested, 4);
+  int px = 0, py = 0;
+  EXPECT_FALSE(r.pick_cell(cam, 0.0, 0.98, aspect, px, py)) << "the top of the frame is sky";
+}

@@ -1,7 +1,8 @@
 // `rainflood preview SCENARIO.toml`: a window that simulates live and draws each frame.
 // Controls (also in `rainflood preview --help`): left mouse drag orbits, the wheel zooms, arrow keys
-// orbit, +/- zoom, P toggles SPH particles against carpet water, R rain, S splashes, O the overlay,
-// Space pauses, Esc or Q quits.
+// orbit, +/- zoom, P toggles SPH particles against carpet water, C shaded water against depth colours,
+// R rain, S splashes, O the overlay, ] and [ twice or half the simulated time per frame, a right click
+// prints the depth and speed under the pointer, Space pauses, Esc or Q quits.
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 #include <fmt/format.h>
@@ -25,6 +26,7 @@ namespace {
 
 struct Input {
   viewer::ViewSession* session = nullptr;
+  int every = 1;  ///< coupled steps per frame (] doubles, [ halves)
   bool paused = false;
   bool dragging = false;
   double last_x = 0, last_y = 0;
@@ -51,12 +53,29 @@ void on_key(GLFWwindow* w, int key, int, int action, int) {
     case GLFW_KEY_S: if (action == GLFW_PRESS) opt.splashes = !opt.splashes; break;
     case GLFW_KEY_O: if (action == GLFW_PRESS) in->session->show_overlay = !in->session->show_overlay; break;
     case GLFW_KEY_SPACE: if (action == GLFW_PRESS) in->paused = !in->paused; break;
+    case GLFW_KEY_C: if (action == GLFW_PRESS) opt.colour_by_depth = !opt.colour_by_depth; break;
+    case GLFW_KEY_RIGHT_BRACKET:
+      in->every = std::min(in->every * 2, 1 << 16);
+      std::cout << fmt::format("preview: {} coupled steps per frame\n", in->every) << std::flush;
+      break;
+    case GLFW_KEY_LEFT_BRACKET:
+      in->every = std::max(in->every / 2, 1);
+      std::cout << fmt::format("preview: {} coupled steps per frame\n", in->every) << std::flush;
+      break;
     default: break;
   }
 }
 
 void on_button(GLFWwindow* w, int button, int action, int) {
   auto* in = static_cast<Input*>(glfwGetWindowUserPointer(w));
+  if (button == GLFW_MOUSE_BUTTON_RIGHT && action == GLFW_PRESS) {
+    double x = 0, y = 0;
+    glfwGetCursorPos(w, &x, &y);
+    int ww = 1, wh = 1;
+    glfwGetWindowSize(w, &ww, &wh);
+    std::cout << in->session->probe(x, y, std::max(ww, 1), std::max(wh, 1)) << "\n" << std::flush;
+    return;
+  }
   if (button != GLFW_MOUSE_BUTTON_LEFT) return;
   in->dragging = action == GLFW_PRESS;
   glfwGetCursorPos(w, &in->last_x, &in->last_y);
@@ -86,6 +105,7 @@ int run_preview(const ViewArgs& args) {
   viewer::ViewSession session(args);
   Input input;
   input.session = &session;
+  input.every = args.every;
   glfwSetWindowUserPointer(window.handle(), &input);
   glfwSetKeyCallback(window.handle(), on_key);
   glfwSetMouseButtonCallback(window.handle(), on_button);
@@ -94,7 +114,7 @@ int run_preview(const ViewArgs& args) {
   install_stop_handlers();
   int frame = 0;
   while (!window.should_close() && !stop_requested()) {
-    if (!input.paused) session.advance(args.every);
+    if (!input.paused) session.advance(input.every);
     int w = 0, h = 0;
     window.framebuffer_size(w, h);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);

@@ -92,6 +92,19 @@ ViewSession::ViewSession(const app::ViewArgs& a) : m_setup(app::set_up_run(a.run
   m_last_frame = std::chrono::steady_clock::now();
 }
 
+std::string ViewSession::probe(double px, double py, int width, int height) {
+  const double ndc_x = 2.0 * px / width - 1.0, ndc_y = 1.0 - 2.0 * py / height;
+  int ix = 0, iy = 0;
+  if (!m_renderer->pick_cell(m_camera, ndc_x, ndc_y, static_cast<double>(width) / height, ix, iy))
+    return fmt::format("probe: no terrain under pixel ({:.0f}, {:.0f})", px, py);
+  const terrain::Terrain& t = m_setup.dem->terrain;
+  const core::Grid<float> depth = m_setup.engine->depth_on_dem();
+  const core::Grid<float> speed = m_setup.engine->speed_on_dem();
+  return fmt::format("probe: t = {}, cell ({}, {}) at x = {:.2f}, y = {:.2f}: bed {:.2f} m, depth {:.3f} m, speed {:.3f} m/s",
+                     clock_text(m_setup.engine->time()), ix, iy, t.grid.x_centre(ix), t.grid.y_centre(iy), t.elevation.at(ix, iy),
+                     depth.at(ix, iy), speed.at(ix, iy));
+}
+
 bool ViewSession::advance(int steps) {
   pipeline::FlowEngine& run = *m_setup.engine;
   for (int k = 0; k < steps; ++k) {

@@ -45,6 +45,10 @@ public:
   [[nodiscard]] SceneRenderer& renderer() { return *m_renderer; }
   [[nodiscard]] OrbitCamera& camera() { return m_camera; }
   [[nodiscard]] std::size_t drops() const { return m_builder->drop_count(); }
+  /// What lies under pixel (px, py) of a width x height frame (pixels from the top left): one line with
+  /// the DEM cell, its CRS coordinates, bed, depth and speed now and the simulated time, or a line that
+  /// says the pixel shows no terrain.
+  [[nodiscard]] std::string probe(double px, double py, int width, int height);
   bool show_overlay = true;
 
 private:

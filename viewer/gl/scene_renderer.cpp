@@ -445,6 +445,37 @@ Eigen::Vector3d SceneRenderer::half_extent() const {
   return {0.5 * m_terrain.dx * m_terrain.nx(), 0.5 * m_terrain.dy * m_terrain.ny(), 0.5 * (m_top - m_base) * m_options.vertical_exaggeration};
 }
 
+bool SceneRenderer::pick_cell(const OrbitCamera& camera, double ndc_x, double ndc_y, double aspect, int& ix, int& iy) const {
+  const Eigen::Matrix4d inv = camera.view_projection(aspect).cast<double>().inverse();
+  auto unproject = [&](double z) {
+    const Eigen::Vector4d p = inv * Eigen::Vector4d(ndc_x, ndc_y, z, 1.0);
+    return Eigen::Vector3d(p.head<3>() / p.w());
+  };
+  const Eigen::Vector3d a = unproject(-1.0), b = unproject(1.0);
+  const double length = (b - a).norm();
+  const Eigen::Vector3d dir = (b - a) / length;
+  const double step = 0.25 * std::min(m_terrain.dx, m_terrain.dy);
+  const double height = m_terrain.dy * m_terrain.ny();
+  const double top = (m_top - m_base) * m_options.vertical_exaggeration;
+  // Skip to where the ray comes down to the terrain's top, then march.
+  double s = 0;
+  if (a.z() > top && dir.z() < 0) s = (a.z() - top) / -dir.z();
+  for (int k = 0; s < length && k < 4000000; ++k, s += step) {
+    const Eigen::Vector3d q = a + s * dir;
+    if (q.z() < -1e-3 && dir.z() < 0) return false;  // below the lowest terrain: it missed
+    const int cx = static_cast<int>(std::floor(q.x() / m_terrain.dx));
+    const int cy = static_cast<int>(std::floor((height - q.y()) / m_terrain.dy));  // rows run south
+    if (cx < 0 || cy < 0 || cx >= m_terrain.nx() || cy >= m_terrain.ny() || !m_terrain.valid.at(cx, cy)) continue;
+    const double z = (m_terrain.elevation.at(cx, cy) - m_base) * m_options.vertical_exaggeration;
+    if (q.z() <= z) {
+      ix = cx;
+      iy = cy;
+      return true;
+    }
+  }
+  return false;
+}
+
 double SceneRenderer::radius() const { return 0.5 * std::hypot(m_terrain.dx * m_terrain.nx(), m_terrain.dy * m_terrain.ny()); }
 
 void SceneRenderer::set_environment(const EnvironmentMap& environment) {

@@ -87,6 +87,10 @@ public:
   [[nodiscard]] const DropTransfer& drop_transfer() const { return m_rtf; }
   /// The depth colours' top [m] of the last frame drawn.
   [[nodiscard]] double depth_top() const { return m_depth_top; }
+  /// The DEM cell under a pixel: the first valid cell whose drawn terrain the ray through normalised
+  /// device coordinates (ndc_x, ndc_y), -1..1, meets, marched in steps of a quarter cell; false when
+  /// the ray misses the terrain. aspect = width / height.
+  bool pick_cell(const OrbitCamera& camera, double ndc_x, double ndc_y, double aspect, int& ix, int& iy) const;
   /// Draws into the bound framebuffer of width x height pixels.
   void draw(const FrameData& frame, const OrbitCamera& camera, int width, int height);
 
