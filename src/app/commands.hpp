@@ -81,6 +81,7 @@ struct ViewArgs {
   double depth_top_m = 0.0;          ///< the depth colours' top [m]; 0 = a round ceiling of the deepest water so far
   std::string replay;                ///< render: a finished run's flood.nc to draw instead of simulating
   double frames_per_hour = 0;        ///< render: frames per simulated hour (a time-lapse); 0 = --every decides
+  double orbit_deg = 0;              ///< render: degrees the camera turns about the terrain per frame
 };
 
 int run_render(const ViewArgs& args, const std::string& command_line);

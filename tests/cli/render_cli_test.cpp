@@ -101,6 +101,29 @@ TEST(Render, AReplayOfFloodNcGivesTheLiveRunsImage) {
   }
 }
 
+TEST(Render, TheOrbitTurnsTheCameraAboutTheTerrain) {
+  // Half a turn per frame: frame 1 looks from the other side, frame 2 from where frame 0 did (0.2 s
+  // of flow later, so nearly the same picture).
+  TempDir out("orbit");
+  const auto r = test_support::run_command(render_command(out, "--frames 3 --every 1 --orbit 180 --no-rain --no-splashes --no-overlay --width 160 --height 90"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  int w = 0, h = 0;
+  const auto f0 = read_rgb(out / "frame_00000.png", w, h), f1 = read_rgb(out / "frame_00001.png", w, h), f2 = read_rgb(out / "frame_00002.png", w, h);
+  ASSERT_FALSE(f0.empty() || f1.empty() || f2.empty());
+  auto changed = [&](const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b) {
+    std::size_t n = 0;
+    for (std::size_t p = 0; p < a.size() / 3; ++p) {
+      int d = 0;
+      for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(static_cast<int>(a[3 * p + c]) - static_cast<int>(b[3 * p + c])));
+      n += d > 3;
+    }
+    return static_cast<double>(n) / static_cast<double>(a.size() / 3);
+  };
+  EXPECT_GT(changed(f0, f1), 0.05) << "half a turn shows the terrain from the other side";
+  EXPECT_LT(changed(f0, f2), 0.01) << "a whole turn comes back to the first view";
+  std::printf("pixels changed: half a turn %.3f, a whole turn %.4f\n", changed(f0, f1), changed(f0, f2));
+}
+
 TEST(Render, BadInputGetsOneLine) {
   TempDir out("render-bad");
   for (const std::string& bad : {std::string("--frames 0"), std::string("--width 4"), std::string("--environment /no/such/sky.png"),

@@ -51,7 +51,7 @@ int run_replay(const ViewArgs& args) {
   opt.show_particles = false;
   const viewer::EnvironmentMap env = args.environment.empty() ? viewer::default_environment() : viewer::read_environment_png(args.environment);
   viewer::SceneRenderer renderer(series.terrain, env, opt);
-  const viewer::OrbitCamera camera = viewer::view_camera(args, renderer, static_cast<double>(args.width) / args.height);
+  viewer::OrbitCamera camera = viewer::view_camera(args, renderer, static_cast<double>(args.width) / args.height);
   const std::filesystem::path out(args.out_dir);
   ensure_output_dir(out);
   viewer::OffscreenTarget target(args.width, args.height);
@@ -67,6 +67,7 @@ int run_replay(const ViewArgs& args) {
     frame.depth = &depth;
     if (!args.no_overlay) frame.overlay = fmt::format("t = {}  replay of {}\nslice {} of {}", viewer::clock_text(series.times_s[slice]),
                                                       series.path.filename().string(), slice + 1, series.times_s.size());
+    camera.azimuth_deg = args.azimuth_deg + f * args.orbit_deg;
     target.bind();
     renderer.draw(frame, camera, args.width, args.height);
     viewer::write_png((out / fmt::format("frame_{:05d}.png", f)).string(), target.read_rgba(), args.width, args.height);
@@ -106,6 +107,7 @@ int run_render(const ViewArgs& args, const std::string& /*command_line*/) {
   int written = 0;
   for (int f = 0; f < args.frames && !stop_requested(); ++f) {
     const bool more = f == 0 || session.advance(every);
+    session.camera().azimuth_deg = args.azimuth_deg + f * args.orbit_deg;
     target.bind();
     session.draw(f, args.width, args.height);
     viewer::write_png((out / fmt::format("frame_{:05d}.png", f)).string(), target.read_rgba(), args.width, args.height);

@@ -28,6 +28,7 @@ void check_viewer_args(const ViewArgs& a, bool preview) {
   if (!(a.depth_top_m >= 0) || !std::isfinite(a.depth_top_m)) throw ConfigError(fmt::format("--depth-top {}: expected >= 0 m (0 = automatic)", a.depth_top_m));
   if (!(a.frames_per_hour >= 0) || a.frames_per_hour > 3.6e5)
     throw ConfigError(fmt::format("--per-hour {}: expected 0 (use --every) to 360000 frames per simulated hour", a.frames_per_hour));
+  if (!std::isfinite(a.orbit_deg) || std::abs(a.orbit_deg) > 180) throw ConfigError(fmt::format("--orbit {}: expected -180 to 180 degrees per frame", a.orbit_deg));
   if (a.distance_m < 0) throw ConfigError(fmt::format("--distance {}: expected >= 0 m (0 = frame the DEM)", a.distance_m));
 }
 
