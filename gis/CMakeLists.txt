@@ -13,6 +13,7 @@ add_library(rainflood_gis STATIC
   roughness_reader.cpp
   soil_reader.cpp
   flood_series.cpp
+  drape_reader.cpp
 )
 target_include_directories(rainflood_gis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(rainflood_gis PUBLIC rainflood_core PRIVATE GDAL::GDAL PkgConfig::NETCDF rainflood_warnings)

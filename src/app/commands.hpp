@@ -80,6 +80,7 @@ struct ViewArgs {
   std::string water_colours = "shaded";  ///< "shaded" (Fresnel, absorption) or "depth" (the report's depth colours and a legend)
   double depth_top_m = 0.0;          ///< the depth colours' top [m]; 0 = a round ceiling of the deepest water so far
   std::string replay;                ///< render: a finished run's flood.nc to draw instead of simulating
+  std::string drape;                 ///< an image over the terrain (orthophoto, land cover); empty = the elevation ramp
   double frames_per_hour = 0;        ///< render: frames per simulated hour (a time-lapse); 0 = --every decides
   double orbit_deg = 0;              ///< render: degrees the camera turns about the terrain per frame
 };

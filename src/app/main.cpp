@@ -126,6 +126,7 @@ int main(int argc, char** argv) {
     cmd->add_option("--azimuth", v.azimuth_deg, "camera azimuth, degrees counter-clockwise from east")->capture_default_str();
     cmd->add_option("--elevation", v.elevation_deg, "camera elevation above the horizon [degrees]")->capture_default_str();
     cmd->add_option("--distance", v.distance_m, "camera distance from the DEM's centre [m] (0 = frame the DEM)")->capture_default_str();
+    cmd->add_option("--drape", v.drape, "an image to drape over the terrain: an orthophoto (RGB) or land cover (a colour table) GDAL can read");
     cmd->add_option("--water-colours", v.water_colours, "shaded (reflection and absorption) or depth (the report's depth colours, with a legend)")
         ->capture_default_str();
     cmd->add_option("--depth-top", v.depth_top_m, "the depth colours' top [m] (0 = a round ceiling of the deepest water so far)")->capture_default_str();

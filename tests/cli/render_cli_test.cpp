@@ -127,12 +127,15 @@ TEST(Render, TheOrbitTurnsTheCameraAboutTheTerrain) {
 TEST(Render, BadInputGetsOneLine) {
   TempDir out("render-bad");
   for (const std::string& bad : {std::string("--frames 0"), std::string("--width 4"), std::string("--environment /no/such/sky.png"),
-                                 std::string("--elevation 95")}) {
+                                 std::string("--elevation 95"), std::string("--drape /no/such/drape.tif")}) {
     SCOPED_TRACE(bad);
     const auto r = test_support::run_command(render_command(out, bad));
     EXPECT_NE(r.exit_code, 0);
     const std::string key = bad.substr(0, bad.find(' '));
     EXPECT_NE(r.output.find(key == "--environment" ? "/no/such/sky.png" : key), std::string::npos) << r.output;
+    if (key == "--drape") {
+      EXPECT_NE(r.output.find("/no/such/drape.tif"), std::string::npos) << r.output;
+    }
     EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << "one line: " << r.output;
   }
 }

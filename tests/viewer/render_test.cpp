@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "viewer/gl/gl_context.hpp"
+#include "core/error.hpp"
 #include "report/palettes.hpp"
 #include "report/quicklook.hpp"
 #include "viewer/gl/scene_renderer.hpp"
@@ -274,4 +275,36 @@ TEST(Picking, APixelGivesBackTheCellDrawnThere) {
   EXPECT_GE(tested, 4);
   int px = 0, py = 0;
   EXPECT_FALSE(r.pick_cell(cam, 0.0, 0.98, aspect, px, py)) << "the top of the frame is sky";
+}
+
+TEST_F(Headless, ADrapedImageColoursTheTerrainWhereItLies) {
+  // Straight down on a plane: the west half draped red, the east half blue. Each half's pixels take
+  // its colour times the same hillshade (the plane has one slope), so the red/blue ratios mirror.
+  const int n = 40;
+  const terrain::Terrain t = plane(n, 1.0);
+  SceneRenderer r(t, default_environment(), {});
+  std::vector<std::uint8_t> rgb(static_cast<std::size_t>(n) * n * 3);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      std::uint8_t* c = rgb.data() + 3 * (static_cast<std::size_t>(j) * n + i);
+      c[0] = i < n / 2 ? 200 : 30;
+      c[1] = 30;
+      c[2] = i < n / 2 ? 30 : 200;
+    }
+  OrbitCamera top;
+  top.target = Eigen::Vector3d(20, 20, 0);
+  top.fov_deg = 0;
+  top.distance = 20;
+  const int w = 200, h = 200;
+  const auto before = render(r, FrameData{}, top, w, h);
+  r.set_drape(rgb);
+  const auto after = render(r, FrameData{}, top, w, h);
+  auto at = [&](const std::vector<std::uint8_t>& img, double east_m, int c) {
+    return static_cast<double>(img[4 * (static_cast<std::size_t>(h / 2) * w + static_cast<std::size_t>(east_m / 40.0 * w)) + c]);
+  };
+  EXPECT_GT(at(after, 8, 0), 2.0 * at(after, 8, 2)) << "red in the west";
+  EXPECT_GT(at(after, 32, 2), 2.0 * at(after, 32, 0)) << "blue in the east";
+  EXPECT_NEAR(at(after, 8, 0), at(after, 32, 2), 3.0) << "the same light on both halves";
+  EXPECT_NE(at(before, 8, 0), at(after, 8, 0)) << "the drape replaced the elevation ramp";
+  EXPECT_THROW(r.set_drape(std::vector<std::uint8_t>(10)), Error);
 }

@@ -12,6 +12,7 @@
 #include "app/progress.hpp"
 #include "app/signals.hpp"
 #include "core/error.hpp"
+#include "gis/drape_reader.hpp"
 #include "gis/flood_series.hpp"
 #include "viewer/shading/environment.hpp"
 #include "viewer/app/view_session.hpp"
@@ -51,6 +52,7 @@ int run_replay(const ViewArgs& args) {
   opt.show_particles = false;
   const viewer::EnvironmentMap env = args.environment.empty() ? viewer::default_environment() : viewer::read_environment_png(args.environment);
   viewer::SceneRenderer renderer(series.terrain, env, opt);
+  if (!args.drape.empty()) renderer.set_drape(gis::read_drape(args.drape, series.terrain));
   viewer::OrbitCamera camera = viewer::view_camera(args, renderer, static_cast<double>(args.width) / args.height);
   const std::filesystem::path out(args.out_dir);
   ensure_output_dir(out);

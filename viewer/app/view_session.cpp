@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "core/error.hpp"
+#include "gis/drape_reader.hpp"
 #include "viewer/gl/gl.hpp"
 #include "viewer/shading/environment.hpp"
 
@@ -23,6 +24,8 @@ void check_viewer_args(const ViewArgs& a, bool preview) {
   if (!(a.elevation_deg >= 2 && a.elevation_deg <= 89)) throw ConfigError(fmt::format("--elevation {}: expected 2 to 89 degrees", a.elevation_deg));
   if (!a.environment.empty() && !std::filesystem::is_regular_file(a.environment))
     throw ConfigError("--environment " + a.environment + ": no such file; expected an equirectangular PNG");
+  if (!a.drape.empty() && !std::filesystem::is_regular_file(a.drape))
+    throw ConfigError("--drape " + a.drape + ": no such file; expected an image (GeoTIFF) over the DEM");
   if (a.water_colours != "shaded" && a.water_colours != "depth")
     throw ConfigError("--water-colours " + a.water_colours + ": expected shaded or depth");
   if (!(a.depth_top_m >= 0) || !std::isfinite(a.depth_top_m)) throw ConfigError(fmt::format("--depth-top {}: expected >= 0 m (0 = automatic)", a.depth_top_m));
@@ -85,6 +88,7 @@ ViewSession::ViewSession(const app::ViewArgs& a) : m_setup(app::set_up_run(a.run
   const EnvironmentMap env = a.environment.empty() ? default_environment() : read_environment_png(a.environment);
   const terrain::Terrain& t = m_setup.dem->terrain;
   m_renderer = std::make_unique<SceneRenderer>(t, env, opt);
+  if (!a.drape.empty()) m_renderer->set_drape(gis::read_drape(a.drape, t));
   m_builder = std::make_unique<FrameBuilder>(t, *m_renderer, m_setup.scenario.drop_diameter_mm * 1e-3);
   m_camera = view_camera(a, *m_renderer, static_cast<double>(a.width) / a.height);
   m_end = m_setup.scenario.end_hours * 3600.0;

@@ -55,12 +55,22 @@ layout(location = 0) in vec3 pos;
 layout(location = 1) in vec3 normal;
 layout(location = 2) in float height01;
 uniform mat4 vp;
+uniform vec2 extent;  // the terrain's width and height [m]: the drape's texture coordinates
 out vec3 n;
 out float h;
-void main() { n = normal; h = height01; gl_Position = vp * vec4(pos, 1.0); })";
+out vec2 uv;
+void main() {
+  n = normal;
+  h = height01;
+  uv = vec2(pos.x / extent.x, 1.0 - pos.y / extent.y);  // texture row 0 is the DEM's north row
+  gl_Position = vp * vec4(pos, 1.0);
+})";
 constexpr const char* k_terrain_fs = R"(
 in vec3 n;
 in float h;
+in vec2 uv;
+uniform int has_drape;
+uniform sampler2D drape;  // sRGB per DEM cell
 out vec4 colour;
 vec3 ramp(float t) {
   vec3 c0 = vec3(0.20, 0.36, 0.16), c1 = vec3(0.45, 0.52, 0.25), c2 = vec3(0.52, 0.42, 0.28), c3 = vec3(0.82, 0.80, 0.76);
@@ -75,7 +85,8 @@ void main() {
   vec3 nn = normalize(n);
   float direct = max(dot(nn, sun), 0.0) / sun.z;
   float shade = 0.78 * direct * direct + 0.22 * (0.5 + 0.5 * nn.z);
-  colour = to_screen(ramp(clamp(h, 0.0, 1.0)) * shade, 1.0);
+  vec3 base = has_drape == 1 ? pow(texture(drape, uv).rgb, vec3(2.2)) : ramp(clamp(h, 0.0, 1.0));
+  colour = to_screen(base * shade, 1.0);
 })";
 
 // The water mesh is displaced on the GPU: per frame only the depth texture changes. A dry vertex next
@@ -323,7 +334,7 @@ struct SceneRenderer::Gl {
   GLuint quad_vbo = 0;
   GLuint rain_vao = 0, rain_pos = 0, rain_vel = 0;
   GLuint splash_vao = 0, splash_vbo = 0;
-  GLuint env_tex = 0, matte_tex = 0, splash_tex = 0, text_tex = 0;
+  GLuint env_tex = 0, matte_tex = 0, splash_tex = 0, text_tex = 0, drape_tex = 0;
   int mesh_nx = 0, mesh_ny = 0;
 
   ~Gl() {
@@ -332,7 +343,7 @@ struct SceneRenderer::Gl {
     glDeleteVertexArrays(6, vaos);
     GLuint bufs[] = {terrain_vbo, mesh_ibo, water_vbo, particle_vbo, quad_vbo, rain_pos, rain_vel, splash_vbo};
     glDeleteBuffers(8, bufs);
-    GLuint tex[] = {env_tex, matte_tex, splash_tex, text_tex, bed_tex, depth_tex};
+    GLuint tex[] = {env_tex, matte_tex, splash_tex, text_tex, bed_tex, depth_tex, drape_tex};
     glDeleteTextures(6, tex);
   }
 };
@@ -477,6 +488,21 @@ bool SceneRenderer::pick_cell(const OrbitCamera& camera, double ndc_x, double nd
 }
 
 double SceneRenderer::radius() const { return 0.5 * std::hypot(m_terrain.dx * m_terrain.nx(), m_terrain.dy * m_terrain.ny()); }
+
+void SceneRenderer::set_drape(const std::vector<std::uint8_t>& rgb) {
+  const std::size_t cells = m_terrain.elevation.size();
+  if (rgb.size() != 3 * cells)
+    throw Error("viewer: a drape of " + std::to_string(rgb.size()) + " bytes; expected 3 per DEM cell (" + std::to_string(3 * cells) + ")");
+  Gl& g = *m_gl;
+  if (g.drape_tex == 0) glGenTextures(1, &g.drape_tex);
+  glBindTexture(GL_TEXTURE_2D, g.drape_tex);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB8, m_terrain.nx(), m_terrain.ny(), 0, GL_RGB, GL_UNSIGNED_BYTE, rgb.data());
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+}
 
 void SceneRenderer::set_environment(const EnvironmentMap& environment) {
   glBindTexture(GL_TEXTURE_2D, m_gl->env_tex);
@@ -623,6 +649,14 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
   glUniformMatrix4fv(at(g.terrain, "vp"), 1, GL_FALSE, vp.data());
   const Eigen::Vector3f sun = k_sun_direction.normalized().cast<float>();
   glUniform3fv(at(g.terrain, "sun"), 1, sun.data());
+  glUniform2f(at(g.terrain, "extent"), static_cast<float>(m_terrain.dx * m_terrain.nx()), static_cast<float>(m_terrain.dy * m_terrain.ny()));
+  glUniform1i(at(g.terrain, "has_drape"), g.drape_tex != 0 ? 1 : 0);
+  if (g.drape_tex != 0) {
+    glActiveTexture(GL_TEXTURE4);
+    glBindTexture(GL_TEXTURE_2D, g.drape_tex);
+    glUniform1i(at(g.terrain, "drape"), 4);
+    glActiveTexture(GL_TEXTURE0);
+  }
   glBindVertexArray(g.terrain_vao);
   glDrawElements(GL_TRIANGLES, g.mesh_indices, GL_UNSIGNED_INT, nullptr);
 

@@ -81,6 +81,9 @@ public:
   [[nodiscard]] Eigen::Vector3d half_extent() const;
   [[nodiscard]] const RenderOptions& options() const { return m_options; }
   RenderOptions& options() { return m_options; }
+  /// Drapes an image over the terrain instead of the elevation ramp: RGB bytes (sRGB) per DEM cell, rows
+  /// from the north (gis::read_drape). Throws rainflood::Error when the size is not 3 x the cells.
+  void set_drape(const std::vector<std::uint8_t>& rgb);
   /// Replaces the environment map (the water's reflections, the sky and the rain's SH lighting).
   void set_environment(const EnvironmentMap& environment);
   [[nodiscard]] const ShColour& environment_sh() const { return m_env_sh; }
