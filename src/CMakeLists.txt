@@ -29,6 +29,8 @@ add_library(rainflood_core STATIC
   carpet/carpet.cpp
   products/flood_products.cpp
   scenario/scenario.cpp
+  report/colour_ramp.cpp
+  report/palettes.cpp
 )
 target_include_directories(rainflood_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(rainflood_core PUBLIC RAINFLOOD_HAS_CUDA=$<BOOL:${RAINFLOOD_HAS_CUDA}>)

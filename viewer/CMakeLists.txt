@@ -21,7 +21,7 @@ add_library(rainflood_gl STATIC
   gl/overlay_font.cpp
   gl/png_writer.cpp
   gl/camera.cpp)
-target_link_libraries(rainflood_gl PUBLIC rainflood_shading rainflood_core rainflood_report OpenGL::OpenGL OpenGL::EGL PRIVATE fmt::fmt rainflood_warnings)
+target_link_libraries(rainflood_gl PUBLIC rainflood_shading rainflood_core OpenGL::OpenGL OpenGL::EGL PRIVATE rainflood_warnings)
 if(RAINFLOOD_HAS_WINDOW)
   add_library(rainflood_window STATIC gl/window.cpp)
   target_link_libraries(rainflood_window PUBLIC rainflood_gl glfw PRIVATE rainflood_warnings)

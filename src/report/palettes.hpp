@@ -2,7 +2,8 @@
 // The colours of the flood products, one set for the quicklooks and the QGIS styles.
 #include <vector>
 
-#include "report/quicklook.hpp"
+#include "report/colour_ramp.hpp"
+#include "report/quicklook.hpp"  // ColourClass
 
 namespace rainflood::report {
 

@@ -7,18 +7,9 @@
 #include <vector>
 
 #include "core/grid.hpp"
+#include "report/colour_ramp.hpp"
 
 namespace rainflood::report {
-
-struct Rgb {
-  double r = 0, g = 0, b = 0;  ///< 0..1
-};
-
-/// A stop of a continuous colour ramp: `value` in the raster's unit.
-struct RampStop {
-  double value = 0;
-  Rgb colour;
-};
 
 /// A class of a classified legend: values in (previous upper, upper] take `colour`.
 struct ColourClass {
@@ -43,12 +34,6 @@ struct QuicklookSpec {
   std::vector<RampStop> ramp;    ///< in legend units, ascending; used when `classes` is empty
   std::vector<ColourClass> classes;  ///< in raster units, ascending
 };
-
-/// Picks a nice rounded ramp top for data up to `max_value` (1, 2, 2.5, 5 x 10^k).
-double nice_ceiling(double max_value);
-
-/// The colour of `value` (legend units) on a ramp; clamped to the ends.
-Rgb ramp_colour(const std::vector<RampStop>& ramp, double value);
 
 /// A rendered quicklook: the PNG and where the map lies in it [px].
 struct Quicklook {

@@ -9,7 +9,7 @@
 #include "viewer/gl/gl_context.hpp"
 #include "core/error.hpp"
 #include "report/palettes.hpp"
-#include "report/quicklook.hpp"
+#include "report/colour_ramp.hpp"
 #include "viewer/gl/scene_renderer.hpp"
 
 using namespace rainflood;
@@ -36,6 +36,15 @@ std::vector<std::uint8_t> render(SceneRenderer& r, const FrameData& f, const Orb
   return target.read_rgba();
 }
 
+/// An orthographic camera straight down on (x, y), half_m metres from the centre to the top edge.
+OrbitCamera top_down(double x, double y, double half_m) {
+  OrbitCamera c;
+  c.target = Eigen::Vector3d(x, y, 0);
+  c.fov_deg = 0;
+  c.distance = half_m;
+  return c;
+}
+
 bool differs(const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b, std::size_t px) {
   int d = 0;
   for (int c = 0; c < 3; ++c) d += std::abs(static_cast<int>(a[4 * px + c]) - static_cast<int>(b[4 * px + c]));
@@ -60,10 +69,7 @@ TEST_F(Headless, WaterIsDrawnWhereTheCarpetIsWetAndNowhereElse) {
   const int n = 40;
   const terrain::Terrain t = plane(n, 1.0);
   SceneRenderer r(t, default_environment(), {});
-  OrbitCamera top;
-  top.target = Eigen::Vector3d(20, 20, 0);
-  top.fov_deg = 0;  // orthographic, straight down
-  top.distance = 20;  // half the image height [m]: the whole 40 m domain
+  const OrbitCamera top = top_down(20, 20, 20);  // the whole 40 m domain
   // Wet in the west half (columns < 20), dry in the east half.
   core::Grid<float> depth(n, n, 0.0f);
   for (int j = 0; j < n; ++j)
@@ -200,10 +206,7 @@ TEST_F(Headless, DepthColoursFollowTheReportsLegendAndTheShoreFadesIn) {
   opt.colour_by_depth = true;
   opt.depth_top_m = 1.0;
   SceneRenderer r(t, default_environment(), opt);
-  OrbitCamera top;
-  top.target = Eigen::Vector3d(20, 20, 0);
-  top.fov_deg = 0;
-  top.distance = 20;
+  const OrbitCamera top = top_down(20, 20, 20);
   // Columns 0-9: 0.75 m; 10-19: 0.25 m; 20-29: a shore film of 1.5 x the wet threshold; 30-39: dry.
   core::Grid<float> depth(n, n, 0.0f);
   const float film = static_cast<float>(1.5 * opt.wet_threshold_m);
@@ -291,10 +294,7 @@ TEST_F(Headless, ADrapedImageColoursTheTerrainWhereItLies) {
       c[1] = 30;
       c[2] = i < n / 2 ? 30 : 200;
     }
-  OrbitCamera top;
-  top.target = Eigen::Vector3d(20, 20, 0);
-  top.fov_deg = 0;
-  top.distance = 20;
+  const OrbitCamera top = top_down(20, 20, 20);
   const int w = 200, h = 200;
   const auto before = render(r, FrameData{}, top, w, h);
   r.set_drape(rgb);
@@ -307,4 +307,29 @@ TEST_F(Headless, ADrapedImageColoursTheTerrainWhereItLies) {
   EXPECT_NEAR(at(after, 8, 0), at(after, 32, 2), 3.0) << "the same light on both halves";
   EXPECT_NE(at(before, 8, 0), at(after, 8, 0)) << "the drape replaced the elevation ramp";
   EXPECT_THROW(r.set_drape(std::vector<std::uint8_t>(10)), Error);
+}
+
+TEST_F(Headless, TheSunCastsTheShadowOfARidge) {
+  // A ridge 10 m high running north-south across a flat plane, the sun from the north-west at 45
+  // degrees: the flat ground just east of the ridge (within about 7 m, the shadow's reach east) lies in
+  // its shadow and is darker than the same flat ground west of it; far east it is lit again.
+  const int n = 60;
+  terrain::Terrain t = plane(n, 1.0);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) t.elevation.at(i, j) = 100.0f + (i == 30 ? 10.0f : 0.0f);
+  SceneRenderer r(t, default_environment(), {});
+  const OrbitCamera top = top_down(30, 30, 30);
+  const int w = 240, h = 240;
+  const auto img = render(r, FrameData{}, top, w, h);
+  auto mean = [&](double east0, double east1) {
+    double sum = 0;
+    int count = 0;
+    for (int y = h / 4; y < 3 * h / 4; ++y)
+      for (int x = static_cast<int>(east0 / 60 * w); x < static_cast<int>(east1 / 60 * w); ++x, ++count)
+        for (int c = 0; c < 3; ++c) sum += img[4 * (static_cast<std::size_t>(y) * w + x) + c];
+    return sum / count;
+  };
+  const double west = mean(22, 28), shadow = mean(32.5, 35.5), far_east = mean(45, 55);
+  EXPECT_LT(shadow, 0.7 * west) << "the ground in the ridge's shadow is darker";
+  EXPECT_NEAR(far_east, west, 0.05 * west) << "beyond the shadow the flat is lit as in the west";
 }

@@ -17,6 +17,21 @@ Eigen::Vector3d OrbitCamera::eye() const {
   return target + distance * Eigen::Vector3d(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
 }
 
+Eigen::Matrix4d look_along(const Eigen::Vector3d& eye, const Eigen::Vector3d& forward) {
+  const Eigen::Vector3d f = forward.normalized();
+  const Eigen::Vector3d up_hint = std::abs(f.z()) > 0.999 ? Eigen::Vector3d(0, 1, 0) : Eigen::Vector3d(0, 0, 1);
+  const Eigen::Vector3d s = f.cross(up_hint).normalized();
+  const Eigen::Vector3d u = s.cross(f);
+  Eigen::Matrix4d view = Eigen::Matrix4d::Identity();
+  view.block<1, 3>(0, 0) = s.transpose();
+  view.block<1, 3>(1, 0) = u.transpose();
+  view.block<1, 3>(2, 0) = -f.transpose();
+  view(0, 3) = -s.dot(eye);
+  view(1, 3) = -u.dot(eye);
+  view(2, 3) = f.dot(eye);
+  return view;
+}
+
 double OrbitCamera::view_pitch_deg() const {
   const double horizon_pitch = std::atan(0.76 * std::tan(0.5 * fov_deg * k_deg)) / k_deg;
   return std::min(elevation_deg, std::max(horizon_pitch, elevation_deg - 10.0));
@@ -29,16 +44,7 @@ Eigen::Matrix4f OrbitCamera::view_projection(double aspect) const {
     const double a = azimuth_deg * k_deg, p = view_pitch_deg() * k_deg;
     f = -Eigen::Vector3d(std::cos(p) * std::cos(a), std::cos(p) * std::sin(a), std::sin(p));
   }
-  const Eigen::Vector3d up_hint = std::abs(f.z()) > 0.999 ? Eigen::Vector3d(0, 1, 0) : Eigen::Vector3d(0, 0, 1);
-  const Eigen::Vector3d s = f.cross(up_hint).normalized();
-  const Eigen::Vector3d u = s.cross(f);
-  Eigen::Matrix4d view = Eigen::Matrix4d::Identity();
-  view.block<1, 3>(0, 0) = s.transpose();
-  view.block<1, 3>(1, 0) = u.transpose();
-  view.block<1, 3>(2, 0) = -f.transpose();
-  view(0, 3) = -s.dot(e);
-  view(1, 3) = -u.dot(e);
-  view(2, 3) = f.dot(e);
+  const Eigen::Matrix4d view = look_along(e, f);
   Eigen::Matrix4d proj = Eigen::Matrix4d::Zero();
   const double far = (fov_deg <= 0 ? 20 * distance + 2000 : 10 * distance + 1000), near = fov_deg <= 0 ? 1.0 : std::max(0.05, distance * 1e-3);
   if (fov_deg <= 0) {

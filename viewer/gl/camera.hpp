@@ -4,6 +4,10 @@
 
 namespace rainflood::viewer {
 
+/// The view matrix of an eye [m] looking along `forward` (any length), z up (y up when looking
+/// straight up or down).
+Eigen::Matrix4d look_along(const Eigen::Vector3d& eye, const Eigen::Vector3d& forward);
+
 struct OrbitCamera {
   Eigen::Vector3d target = Eigen::Vector3d::Zero();
   double distance = 100;       ///< [m] from the target

@@ -1,15 +1,15 @@
 #include "viewer/gl/scene_renderer.hpp"
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
-
-#include <fmt/format.h>
 
 #include "core/error.hpp"
 #include "report/palettes.hpp"
-#include "report/quicklook.hpp"
+#include "report/colour_ramp.hpp"
 #include "viewer/gl/gl.hpp"
 #include "viewer/gl/overlay_font.hpp"
 #include "viewer/gl/png_writer.hpp"
@@ -55,22 +55,44 @@ layout(location = 0) in vec3 pos;
 layout(location = 1) in vec3 normal;
 layout(location = 2) in float height01;
 uniform mat4 vp;
+uniform mat4 light_vp;  // the sun's view of the terrain (the shadow map's)
 uniform vec2 extent;  // the terrain's width and height [m]: the drape's texture coordinates
 out vec3 n;
 out float h;
 out vec2 uv;
+out vec4 light_pos;
 void main() {
   n = normal;
   h = height01;
   uv = vec2(pos.x / extent.x, 1.0 - pos.y / extent.y);  // texture row 0 is the DEM's north row
+  light_pos = light_vp * vec4(pos, 1.0);
   gl_Position = vp * vec4(pos, 1.0);
 })";
+// The shadow map's pass: the terrain's depth seen from the sun.
+constexpr const char* k_shadow_vs = R"(#version 330 core
+layout(location = 0) in vec3 pos;
+uniform mat4 light_vp;
+void main() { gl_Position = light_vp * vec4(pos, 1.0); })";
+constexpr const char* k_shadow_fs = R"(#version 330 core
+void main() {})";
 constexpr const char* k_terrain_fs = R"(
 in vec3 n;
 in float h;
 in vec2 uv;
+in vec4 light_pos;
 uniform int has_drape;
 uniform sampler2D drape;  // sRGB per DEM cell
+uniform sampler2DShadow shadow_map;
+uniform float shadow_texel;  // 1 / the shadow map's size
+// The share of the sun the fragment sees: 3 x 3 comparisons of the shadow map (each filtered).
+float sunlit() {
+  vec3 p = light_pos.xyz / light_pos.w * 0.5 + 0.5;
+  if (p.x <= 0.0 || p.x >= 1.0 || p.y <= 0.0 || p.y >= 1.0) return 1.0;
+  float lit = 0.0;
+  for (int b = -1; b <= 1; ++b)
+    for (int a = -1; a <= 1; ++a) lit += texture(shadow_map, vec3(p.xy + vec2(a, b) * shadow_texel, p.z - 0.002));
+  return lit / 9.0;
+}
 out vec4 colour;
 vec3 ramp(float t) {
   vec3 c0 = vec3(0.20, 0.36, 0.16), c1 = vec3(0.45, 0.52, 0.25), c2 = vec3(0.52, 0.42, 0.28), c3 = vec3(0.82, 0.80, 0.76);
@@ -84,7 +106,7 @@ void main() {
   // third brighter than the flat, one away a third darker), plus the sky's light, less on steep slopes.
   vec3 nn = normalize(n);
   float direct = max(dot(nn, sun), 0.0) / sun.z;
-  float shade = 0.78 * direct * direct + 0.22 * (0.5 + 0.5 * nn.z);
+  float shade = 0.78 * direct * direct * sunlit() + 0.22 * (0.5 + 0.5 * nn.z);
   vec3 base = has_drape == 1 ? pow(texture(drape, uv).rgb, vec3(2.2)) : ramp(clamp(h, 0.0, 1.0));
   colour = to_screen(base * shade, 1.0);
 })";
@@ -336,15 +358,19 @@ struct SceneRenderer::Gl {
   GLuint splash_vao = 0, splash_vbo = 0;
   GLuint env_tex = 0, matte_tex = 0, splash_tex = 0, text_tex = 0, drape_tex = 0;
   int mesh_nx = 0, mesh_ny = 0;
+  // The sun's shadow map of the terrain: drawn once (the terrain does not move), depth seen from the sun.
+  GLuint shadow_program = 0, shadow_fbo = 0, shadow_tex = 0;
+  Eigen::Matrix4f light_vp = Eigen::Matrix4f::Identity();
 
   ~Gl() {
-    for (GLuint p : {sky, terrain, water, particles, rain, splash, overlay}) glDeleteProgram(p);
+    for (GLuint p : {sky, terrain, water, particles, rain, splash, overlay, shadow_program}) glDeleteProgram(p);
+    glDeleteFramebuffers(1, &shadow_fbo);
     GLuint vaos[] = {empty_vao, terrain_vao, water_vao, particle_vao, rain_vao, splash_vao};
     glDeleteVertexArrays(6, vaos);
     GLuint bufs[] = {terrain_vbo, mesh_ibo, water_vbo, particle_vbo, quad_vbo, rain_pos, rain_vel, splash_vbo};
     glDeleteBuffers(8, bufs);
-    GLuint tex[] = {env_tex, matte_tex, splash_tex, text_tex, bed_tex, depth_tex, drape_tex};
-    glDeleteTextures(6, tex);
+    GLuint tex[] = {env_tex, matte_tex, splash_tex, text_tex, bed_tex, depth_tex, drape_tex, shadow_tex};
+    glDeleteTextures(static_cast<GLsizei>(std::size(tex)), tex);
   }
 };
 
@@ -358,6 +384,7 @@ SceneRenderer::SceneRenderer(const terrain::Terrain& terrain, const EnvironmentM
   g.rain = program(k_rain_vs, k_rain_fs, "rain", true, k_strip_common);
   g.splash = program(k_splash_vs, k_splash_fs, "splash", true, k_strip_common);
   g.overlay = program(k_overlay_vs, k_overlay_fs, "overlay", false);
+  g.shadow_program = program(k_shadow_vs, k_shadow_fs, "shadow", false);
   glGenVertexArrays(1, &g.empty_vao);
 
   float lo = INFINITY, hi = -INFINITY;
@@ -370,6 +397,7 @@ SceneRenderer::SceneRenderer(const terrain::Terrain& terrain, const EnvironmentM
   m_top = std::isfinite(hi) ? hi : m_base;
   m_stride = std::max(1, static_cast<int>(std::ceil(static_cast<double>(std::max(terrain.nx(), terrain.ny())) / std::max(2, options.max_mesh_side))));
   build_terrain();
+  build_shadow_map();
 
   // The streak and splash quad: corners (across, along).
   const float quad[] = {-1, 0, 1, 0, -1, 1, 1, 1};
@@ -488,6 +516,58 @@ bool SceneRenderer::pick_cell(const OrbitCamera& camera, double ndc_x, double nd
 }
 
 double SceneRenderer::radius() const { return 0.5 * std::hypot(m_terrain.dx * m_terrain.nx(), m_terrain.dy * m_terrain.ny()); }
+
+void SceneRenderer::build_shadow_map() {
+  Gl& g = *m_gl;
+  constexpr int size = 2048;
+  // The sun's orthographic view of the terrain's box, from beyond it along k_sun_direction.
+  const Eigen::Vector3d c = centre(), half = half_extent();
+  const double r = half.norm() + 1.0;
+  const Eigen::Vector3d sun = k_sun_direction.normalized();
+  const Eigen::Vector3d eye = c + 2.0 * r * sun;
+  const Eigen::Matrix4d view = look_along(eye, -sun);
+  Eigen::Matrix4d proj = Eigen::Matrix4d::Identity();
+  const double near = r, far = 3.0 * r;
+  proj(0, 0) = 1 / r;
+  proj(1, 1) = 1 / r;
+  proj(2, 2) = -2 / (far - near);
+  proj(2, 3) = -(far + near) / (far - near);
+  g.light_vp = (proj * view).cast<float>();
+  glGenTextures(1, &g.shadow_tex);
+  glBindTexture(GL_TEXTURE_2D, g.shadow_tex);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT24, size, size, 0, GL_DEPTH_COMPONENT, GL_FLOAT, nullptr);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
+  GLint previous = 0;
+  glGetIntegerv(GL_FRAMEBUFFER_BINDING, &previous);
+  GLint viewport[4];
+  glGetIntegerv(GL_VIEWPORT, viewport);
+  glGenFramebuffers(1, &g.shadow_fbo);
+  glBindFramebuffer(GL_FRAMEBUFFER, g.shadow_fbo);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, g.shadow_tex, 0);
+  glDrawBuffer(GL_NONE);
+  glReadBuffer(GL_NONE);
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) throw Error("viewer: the shadow map's framebuffer is not complete");
+  glViewport(0, 0, size, size);
+  glClear(GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glEnable(GL_POLYGON_OFFSET_FILL);
+  glPolygonOffset(2.0f, 4.0f);  // against self-shadowing of the lit slopes
+  glUseProgram(g.shadow_program);
+  glUniformMatrix4fv(at(g.shadow_program, "light_vp"), 1, GL_FALSE, g.light_vp.data());
+  glBindVertexArray(g.terrain_vao);
+  glDrawElements(GL_TRIANGLES, g.mesh_indices, GL_UNSIGNED_INT, nullptr);
+  glDisable(GL_POLYGON_OFFSET_FILL);
+  glBindVertexArray(0);
+  glBindFramebuffer(GL_FRAMEBUFFER, static_cast<GLuint>(previous));
+  glViewport(viewport[0], viewport[1], viewport[2], viewport[3]);
+  m_shadow_texel = 1.0f / size;
+}
 
 void SceneRenderer::set_drape(const std::vector<std::uint8_t>& rgb) {
   const std::size_t cells = m_terrain.elevation.size();
@@ -651,6 +731,12 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
   glUniform3fv(at(g.terrain, "sun"), 1, sun.data());
   glUniform2f(at(g.terrain, "extent"), static_cast<float>(m_terrain.dx * m_terrain.nx()), static_cast<float>(m_terrain.dy * m_terrain.ny()));
   glUniform1i(at(g.terrain, "has_drape"), g.drape_tex != 0 ? 1 : 0);
+  glUniformMatrix4fv(at(g.terrain, "light_vp"), 1, GL_FALSE, g.light_vp.data());
+  glUniform1f(at(g.terrain, "shadow_texel"), m_shadow_texel);
+  glActiveTexture(GL_TEXTURE5);
+  glBindTexture(GL_TEXTURE_2D, g.shadow_tex);
+  glUniform1i(at(g.terrain, "shadow_map"), 5);
+  glActiveTexture(GL_TEXTURE0);
   if (g.drape_tex != 0) {
     glActiveTexture(GL_TEXTURE4);
     glBindTexture(GL_TEXTURE_2D, g.drape_tex);
@@ -833,8 +919,13 @@ void SceneRenderer::draw_depth_legend(int width, int height) {
     glUniform4f(at(g.overlay, "rect"), lx, ly, lx + 2.0f * static_cast<float>(img.width) / fw, ly + 2.0f * static_cast<float>(img.height) / fh);
     glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
   };
-  label(fmt::format("{:g} m", m_depth_top), x0 + bar_w + 6, y0 + bar_h);
-  label(fmt::format("{:g}", 0.5 * m_depth_top), x0 + bar_w + 6, y0 + bar_h / 2);
+  auto number = [](double v) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", v);
+    return std::string(text);
+  };
+  label(number(m_depth_top) + " m", x0 + bar_w + 6, y0 + bar_h);
+  label(number(0.5 * m_depth_top), x0 + bar_w + 6, y0 + bar_h / 2);
   label("0", x0 + bar_w + 6, y0);
   label("depth", x0 - 2, y0 + bar_h + 14 * scale);
   glEnable(GL_DEPTH_TEST);

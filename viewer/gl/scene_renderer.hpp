@@ -102,6 +102,7 @@ private:
   void build_terrain();
   void update_water(const core::Grid<float>& depth);
   void draw_depth_legend(int width, int height);
+  void build_shadow_map();
 
   const terrain::Terrain& m_terrain;
   RenderOptions m_options;
@@ -111,6 +112,7 @@ private:
   float m_top = 0;   ///< highest valid elevation [m]
   int m_stride = 1;
   double m_depth_top = 0;  ///< [m] the depth colours' top
+  float m_shadow_texel = 1;  ///< 1 / the shadow map's size
   std::unique_ptr<Gl> m_gl;
 };
 
