@@ -333,3 +333,28 @@ TEST_F(Headless, TheSunCastsTheShadowOfARidge) {
   EXPECT_LT(shadow, 0.7 * west) << "the ground in the ridge's shadow is darker";
   EXPECT_NEAR(far_east, west, 0.05 * west) << "beyond the shadow the flat is lit as in the west";
 }
+
+TEST_F(Headless, RainStaysVisibleAtLandscapeScale) {
+  // 300 drops 10 m over a 400 m plane seen whole: a 2 mm drop x 40 is 8 cm, a twentieth of a pixel
+  // here, so each streak is drawn at least 0.8 pixels wide and 6 long; together they change well over
+  // a pixel per drop.
+  const terrain::Terrain t = plane(40, 10.0);
+  SceneRenderer r(t, default_environment(), {});
+  OrbitCamera cam;
+  cam.target = r.centre();
+  cam.distance = 1.9 * r.radius();
+  std::vector<float> xyz, vel;
+  for (int k = 0; k < 300; ++k) {
+    xyz.insert(xyz.end(), {50.0f + 10.0f * static_cast<float>(k % 30), 100.0f + 20.0f * static_cast<float>(k / 30), 12.0f});
+    vel.insert(vel.end(), {0.0f, 0.0f, -6.5f});
+  }
+  FrameData dry, rain;
+  rain.drop_xyz = &xyz;
+  rain.drop_velocity = &vel;
+  const int w = 320, h = 180;
+  const auto a = render(r, dry, cam, w, h);
+  const auto b = render(r, rain, cam, w, h);
+  std::size_t changed = 0;
+  for (std::size_t p = 0; p < static_cast<std::size_t>(w) * h; ++p) changed += differs(a, b, p);
+  EXPECT_GT(changed, 300u) << "pixels the rain changed";
+}

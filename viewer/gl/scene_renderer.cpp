@@ -19,6 +19,9 @@ namespace rainflood::viewer {
 
 namespace {
 
+/// [m/s] the fall speed a drawn streak's least length is reckoned with (a 2 mm drop's terminal speed).
+constexpr double k_drawn_fall_speed_m_s = 6.5;
+
 
 // ---- Shaders (GLSL 3.30 core). Colours are linear; each shader writes gamma 2.2.
 constexpr const char* k_common = R"(#version 330 core
@@ -836,8 +839,15 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
     glUseProgram(g.rain);
     glUniformMatrix4fv(at(g.rain, "vp"), 1, GL_FALSE, vp.data());
     glUniform3fv(at(g.rain, "eye"), 1, eye.data());
-    glUniform1f(at(g.rain, "exposure"), static_cast<float>(m_options.exposure_s));
-    glUniform1f(at(g.rain, "width"), static_cast<float>(f.drop_diameter_m * m_options.drop_scale));
+    // At landscape scale a streak of the drop's own size is far below a pixel: it is drawn at least
+    // 0.8 pixels wide and 6 pixels long at the camera's target (metres per pixel there), so the rain
+    // reads as a veil of streaks; near the camera they are larger, as rain is.
+    const double metres_per_px = camera.fov_deg > 0 ? 2.0 * camera.distance * std::tan(0.5 * camera.fov_deg * std::numbers::pi / 180) / height
+                                                    : 2.0 * camera.distance / height;
+    const double streak_width = std::max(f.drop_diameter_m * m_options.drop_scale, 0.8 * metres_per_px);
+    const double exposure = std::max(m_options.exposure_s, 6.0 * metres_per_px / k_drawn_fall_speed_m_s);
+    glUniform1f(at(g.rain, "exposure"), static_cast<float>(exposure));
+    glUniform1f(at(g.rain, "width"), static_cast<float>(streak_width));
     std::vector<float> sh(k_sh_count * 3);
     for (int k = 0; k < k_sh_count; ++k)
       for (int c = 0; c < 3; ++c) sh[static_cast<std::size_t>(3 * k + c)] = static_cast<float>(m_env_sh(k, c));
