@@ -12,9 +12,7 @@
 #include "app/progress.hpp"
 #include "app/signals.hpp"
 #include "core/error.hpp"
-#include "gis/drape_reader.hpp"
 #include "gis/flood_series.hpp"
-#include "viewer/shading/environment.hpp"
 #include "viewer/app/view_session.hpp"
 #include "viewer/gl/gl_context.hpp"
 #include "viewer/gl/png_writer.hpp"
@@ -35,6 +33,12 @@ void assemble_video(const std::filesystem::path& out) {
   std::cout << "render: video " << video << "\n";
 }
 
+/// Says that a stop signal ended the frames after `written` of them; the exit code of an interrupt.
+int report_interrupted(int written, const std::filesystem::path& out) {
+  std::cerr << fmt::format("rainflood: interrupted by signal {} after {} frames; they are in {}\n", stop_signal(), written, out.string());
+  return 130;
+}
+
 /// Steps (coupled steps or slices of `step_s` each) between frames: --every, or what --per-hour asks.
 int frame_stride(const ViewArgs& args, double step_s) {
   if (args.frames_per_hour <= 0 || !(step_s > 0)) return args.every;
@@ -50,9 +54,8 @@ int run_replay(const ViewArgs& args) {
   viewer::RenderOptions opt = viewer::render_options(args);
   opt.rain = opt.splashes = false;
   opt.show_particles = false;
-  const viewer::EnvironmentMap env = args.environment.empty() ? viewer::default_environment() : viewer::read_environment_png(args.environment);
-  viewer::SceneRenderer renderer(series.terrain, env, opt);
-  if (!args.drape.empty()) renderer.set_drape(gis::read_drape(args.drape, series.terrain));
+  const std::unique_ptr<viewer::SceneRenderer> owned = viewer::make_renderer(args, series.terrain, opt);
+  viewer::SceneRenderer& renderer = *owned;
   viewer::OrbitCamera camera = viewer::view_camera(args, renderer, static_cast<double>(args.width) / args.height);
   const std::filesystem::path out(args.out_dir);
   ensure_output_dir(out);
@@ -75,10 +78,7 @@ int run_replay(const ViewArgs& args) {
     viewer::write_png((out / fmt::format("frame_{:05d}.png", f)).string(), target.read_rgba(), args.width, args.height);
     ++written;
   }
-  if (stop_requested()) {
-    std::cerr << fmt::format("rainflood: interrupted by signal {} after {} frames; they are in {}\n", stop_signal(), written, out.string());
-    return 130;
-  }
+  if (stop_requested()) return report_interrupted(written, out);
   std::cout << fmt::format("render: {} frames of {} x {} in {}, replayed from {}\n", written, args.width, args.height, out.string(),
                            series.path.string());
   if (args.video) assemble_video(out);
@@ -121,10 +121,7 @@ int run_render(const ViewArgs& args, const std::string& /*command_line*/) {
   }
   progress.update(session.time(), [&] { return fmt::format("frame {}/{}", written, args.frames); }, true);
   progress.finish();
-  if (stop_requested()) {
-    std::cerr << fmt::format("rainflood: interrupted by signal {} after {} frames; they are in {}\n", stop_signal(), written, out.string());
-    return 130;
-  }
+  if (stop_requested()) return report_interrupted(written, out);
   std::cout << fmt::format("render: {} frames of {} x {} in {}, t = {:.1f} s simulated\n", written, args.width, args.height, out.string(),
                            session.time());
   if (args.video) assemble_video(out);

@@ -56,6 +56,13 @@ RenderOptions render_options(const app::ViewArgs& a) {
   return opt;
 }
 
+std::unique_ptr<SceneRenderer> make_renderer(const app::ViewArgs& a, const terrain::Terrain& terrain, const RenderOptions& options) {
+  const EnvironmentMap env = a.environment.empty() ? default_environment() : read_environment_png(a.environment);
+  auto renderer = std::make_unique<SceneRenderer>(terrain, env, options);
+  if (!a.drape.empty()) renderer->set_drape(gis::read_drape(a.drape, terrain));
+  return renderer;
+}
+
 OrbitCamera view_camera(const app::ViewArgs& a, const SceneRenderer& renderer, double aspect) {
   OrbitCamera c;
   c.target = renderer.centre();
@@ -84,11 +91,8 @@ OrbitCamera view_camera(const app::ViewArgs& a, const SceneRenderer& renderer, d
 }
 
 ViewSession::ViewSession(const app::ViewArgs& a) : m_setup(app::set_up_run(a.run)) {
-  const RenderOptions opt = render_options(a);
-  const EnvironmentMap env = a.environment.empty() ? default_environment() : read_environment_png(a.environment);
   const terrain::Terrain& t = m_setup.dem->terrain;
-  m_renderer = std::make_unique<SceneRenderer>(t, env, opt);
-  if (!a.drape.empty()) m_renderer->set_drape(gis::read_drape(a.drape, t));
+  m_renderer = make_renderer(a, t, render_options(a));
   m_builder = std::make_unique<FrameBuilder>(t, *m_renderer, m_setup.scenario.drop_diameter_mm * 1e-3);
   m_camera = view_camera(a, *m_renderer, static_cast<double>(a.width) / a.height);
   m_end = m_setup.scenario.end_hours * 3600.0;

@@ -25,6 +25,8 @@ std::string clock_text(double seconds);
 
 /// The renderer's options from the command's.
 RenderOptions render_options(const app::ViewArgs& args);
+/// The renderer of `terrain` as the command's options ask: options, environment map and drape.
+std::unique_ptr<SceneRenderer> make_renderer(const app::ViewArgs& args, const terrain::Terrain& terrain, const RenderOptions& options);
 /// The orbit camera of the command's options: unless --distance is given, at the nearest distance that
 /// holds the terrain's box in the frame of this width / height.
 OrbitCamera view_camera(const app::ViewArgs& args, const SceneRenderer& renderer, double aspect);

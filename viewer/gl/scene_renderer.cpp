@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "core/error.hpp"
+#include "products/flood_products.hpp"
 #include "report/palettes.hpp"
 #include "report/colour_ramp.hpp"
 #include "viewer/gl/gl.hpp"
@@ -21,6 +22,8 @@ namespace {
 
 /// [m/s] the fall speed a drawn streak's least length is reckoned with (a 2 mm drop's terminal speed).
 constexpr double k_drawn_fall_speed_m_s = 6.5;
+/// Texels a side of the sun's shadow map of the terrain.
+constexpr int k_shadow_map_size = 2048;
 
 
 // ---- Shaders (GLSL 3.30 core). Colours are linear; each shader writes gamma 2.2.
@@ -522,7 +525,7 @@ double SceneRenderer::radius() const { return 0.5 * std::hypot(m_terrain.dx * m_
 
 void SceneRenderer::build_shadow_map() {
   Gl& g = *m_gl;
-  constexpr int size = 2048;
+  constexpr int size = k_shadow_map_size;
   // The sun's orthographic view of the terrain's box, from beyond it along k_sun_direction.
   const Eigen::Vector3d c = centre(), half = half_extent();
   const double r = half.norm() + 1.0;
@@ -569,7 +572,6 @@ void SceneRenderer::build_shadow_map() {
   glBindVertexArray(0);
   glBindFramebuffer(GL_FRAMEBUFFER, static_cast<GLuint>(previous));
   glViewport(viewport[0], viewport[1], viewport[2], viewport[3]);
-  m_shadow_texel = 1.0f / size;
 }
 
 void SceneRenderer::set_drape(const std::vector<std::uint8_t>& rgb) {
@@ -735,7 +737,7 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
   glUniform2f(at(g.terrain, "extent"), static_cast<float>(m_terrain.dx * m_terrain.nx()), static_cast<float>(m_terrain.dy * m_terrain.ny()));
   glUniform1i(at(g.terrain, "has_drape"), g.drape_tex != 0 ? 1 : 0);
   glUniformMatrix4fv(at(g.terrain, "light_vp"), 1, GL_FALSE, g.light_vp.data());
-  glUniform1f(at(g.terrain, "shadow_texel"), m_shadow_texel);
+  glUniform1f(at(g.terrain, "shadow_texel"), 1.0f / k_shadow_map_size);
   glActiveTexture(GL_TEXTURE5);
   glBindTexture(GL_TEXTURE_2D, g.shadow_tex);
   glUniform1i(at(g.terrain, "shadow_map"), 5);
@@ -766,11 +768,8 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
     update_water(*f.depth);
     if (m_options.depth_top_m > 0) {
       m_depth_top = m_options.depth_top_m;
-    } else {
-      float deepest = 0;
-      for (float d : f.depth->data)
-        if (std::isfinite(d)) deepest = std::max(deepest, d);
-      m_depth_top = std::max(m_depth_top, report::nice_ceiling(std::max(0.1, static_cast<double>(deepest))));
+    } else if (m_options.colour_by_depth) {  // only the depth colours need it: a scan of every cell
+      m_depth_top = std::max(m_depth_top, report::nice_ceiling(std::max(0.1, products::largest_depth(m_terrain, *f.depth))));
     }
     glUseProgram(g.water);
     glUniform1i(at(g.water, "env_map"), 0);
@@ -868,22 +867,10 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
   }
   glDepthMask(GL_TRUE);
 
-  // Overlay.
+  // Overlay, 8 pixels from the top left corner.
   if (!f.overlay.empty()) {
     const TextImage img = render_text(f.overlay, height >= 600 ? 2 : 1);
-    glDisable(GL_DEPTH_TEST);
-    glBindTexture(GL_TEXTURE_2D, g.text_tex);
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, img.width, img.height, 0, GL_RGBA, GL_UNSIGNED_BYTE, img.rgba.data());
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    glUseProgram(g.overlay);
-    glUniform1i(at(g.overlay, "text"), 0);
-    const auto fw = static_cast<float>(width), fh = static_cast<float>(height);
-    const float x0 = -1 + 16.0f / fw, y1 = 1 - 16.0f / fh;
-    glUniform4f(at(g.overlay, "rect"), x0, y1 - 2.0f * static_cast<float>(img.height) / fh, x0 + 2.0f * static_cast<float>(img.width) / fw, y1);
-    glBindVertexArray(g.empty_vao);
-    glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
-    glEnable(GL_DEPTH_TEST);
+    draw_text(img, 8.0f, static_cast<float>(height - 8 - img.height), width, height);
   }
   if (m_options.colour_by_depth && m_options.water && !m_options.show_particles && !f.overlay.empty()) draw_depth_legend(width, height);
   glDisable(GL_BLEND);
@@ -895,7 +882,6 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
 /// The depth colours' legend in the lower right corner: a bar of the ramp (drawn by scissored clears)
 /// and its ticks in metres.
 void SceneRenderer::draw_depth_legend(int width, int height) {
-  Gl& g = *m_gl;
   const int scale = height >= 600 ? 2 : 1;
   const int bar_w = 14 * scale, bar_h = std::min(height / 3, 160 * scale), margin = 16;
   const int x0 = width - margin - bar_w - 60 * scale, y0 = margin + 10 * scale;
@@ -915,19 +901,9 @@ void SceneRenderer::draw_depth_legend(int width, int height) {
   glDisable(GL_SCISSOR_TEST);
   glClearColor(0, 0, 0, 1);
   // Ticks at the top, the middle and zero, in metres.
-  glDisable(GL_DEPTH_TEST);
-  glUseProgram(g.overlay);
-  glUniform1i(at(g.overlay, "text"), 0);
-  glBindTexture(GL_TEXTURE_2D, g.text_tex);
-  glBindVertexArray(g.empty_vao);
-  const auto fw = static_cast<float>(width), fh = static_cast<float>(height);
   auto label = [&](const std::string& text, int x_px, int y_centre_px) {
     const TextImage img = render_text(text, scale);
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, img.width, img.height, 0, GL_RGBA, GL_UNSIGNED_BYTE, img.rgba.data());
-    const float lx = -1 + 2.0f * static_cast<float>(x_px) / fw;
-    const float ly = -1 + 2.0f * (static_cast<float>(y_centre_px) - 0.5f * static_cast<float>(img.height)) / fh;
-    glUniform4f(at(g.overlay, "rect"), lx, ly, lx + 2.0f * static_cast<float>(img.width) / fw, ly + 2.0f * static_cast<float>(img.height) / fh);
-    glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+    draw_text(img, static_cast<float>(x_px), static_cast<float>(y_centre_px) - 0.5f * static_cast<float>(img.height), width, height);
   };
   auto number = [](double v) {
     char text[32];
@@ -938,6 +914,22 @@ void SceneRenderer::draw_depth_legend(int width, int height) {
   label(number(0.5 * m_depth_top), x0 + bar_w + 6, y0 + bar_h / 2);
   label("0", x0 + bar_w + 6, y0);
   label("depth", x0 - 2, y0 + bar_h + 14 * scale);
+}
+
+void SceneRenderer::draw_text(const TextImage& img, float x_px, float y_px, int width, int height) {
+  Gl& g = *m_gl;
+  glDisable(GL_DEPTH_TEST);
+  glBindTexture(GL_TEXTURE_2D, g.text_tex);
+  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, img.width, img.height, 0, GL_RGBA, GL_UNSIGNED_BYTE, img.rgba.data());
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  glUseProgram(g.overlay);
+  glUniform1i(at(g.overlay, "text"), 0);
+  const auto fw = static_cast<float>(width), fh = static_cast<float>(height);
+  const float x0 = -1 + 2.0f * x_px / fw, y0 = -1 + 2.0f * y_px / fh;
+  glUniform4f(at(g.overlay, "rect"), x0, y0, x0 + 2.0f * static_cast<float>(img.width) / fw, y0 + 2.0f * static_cast<float>(img.height) / fh);
+  glBindVertexArray(g.empty_vao);
+  glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
   glEnable(GL_DEPTH_TEST);
 }
 

@@ -20,6 +20,8 @@
 
 namespace rainflood::viewer {
 
+struct TextImage;  // viewer/gl/overlay_font.hpp
+
 struct RenderOptions {
   double vertical_exaggeration = 1.0;
   double drop_scale = 40;         ///< streak width = drop diameter x this (a 2 mm drop is far below a pixel at landscape scale)
@@ -102,6 +104,8 @@ private:
   void build_terrain();
   void update_water(const core::Grid<float>& depth);
   void draw_depth_legend(int width, int height);
+  /// A text image with its bottom left corner at (x_px, y_px) of the bound width x height framebuffer.
+  void draw_text(const TextImage& img, float x_px, float y_px, int width, int height);
   void build_shadow_map();
 
   const terrain::Terrain& m_terrain;
@@ -112,7 +116,6 @@ private:
   float m_top = 0;   ///< highest valid elevation [m]
   int m_stride = 1;
   double m_depth_top = 0;  ///< [m] the depth colours' top
-  float m_shadow_texel = 1;  ///< 1 / the shadow map's size
   std::unique_ptr<Gl> m_gl;
 };
 
