@@ -53,6 +53,24 @@ add_feature_info(CUDA RAINFLOOD_HAS_CUDA "GPU backends in kernels/ (RAINFLOOD_WI
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 
+# ---- MPI (issue 22): one flood over many ranks; found or refused explicitly, like CUDA.
+set(RAINFLOOD_WITH_MPI "AUTO" CACHE STRING "MPI domain decomposition: AUTO (if MPI is found), ON (required), OFF")
+set_property(CACHE RAINFLOOD_WITH_MPI PROPERTY STRINGS AUTO ON OFF)
+set(RAINFLOOD_HAS_MPI OFF)
+if(NOT RAINFLOOD_WITH_MPI STREQUAL "OFF")
+  set(MPI_CXX_SKIP_MPICXX ON)  # the C API only; MPI-2 C++ bindings are deprecated
+  find_package(MPI QUIET COMPONENTS CXX)
+  if(MPI_CXX_FOUND)
+    set(RAINFLOOD_HAS_MPI ON)
+  elseif(RAINFLOOD_WITH_MPI STREQUAL "ON")
+    message(FATAL_ERROR "rainflood: RAINFLOOD_WITH_MPI=ON but no MPI was found; install libopenmpi-dev (scripts/setup.sh) "
+                        "or configure with -DRAINFLOOD_WITH_MPI=OFF")
+  else()
+    message(STATUS "rainflood: no MPI found: building for one rank (mpirun -np N runs N copies; the program says so)")
+  endif()
+endif()
+add_feature_info(Ranks RAINFLOOD_HAS_MPI "one flood over many ranks (mpirun -np N rainflood run; RAINFLOOD_WITH_MPI=${RAINFLOOD_WITH_MPI})")
+
 # ---- Warnings, on every target of ours.
 add_library(rainflood_warnings INTERFACE)
 target_compile_options(rainflood_warnings INTERFACE

@@ -7,10 +7,11 @@
 // compaction (CUB scan), split; one host synchronisation at the end for the step's statistics.
 //
 // Where it differs from the CPU backend, and why:
-// - Merging is a parallel matching: a crowded particle claims its nearest neighbour (atomicMin, so the
-//   lowest index wins), and merges when nobody claims it in turn (or the claim is mutual and it has the
-//   lower index). The CPU merges serially and lets a particle that absorbed one absorb the next. Both
-//   keep volume exactly and momentum; the arrangements differ, so depths agree to a tolerance.
+// - Merging is the CPU's parallel matching: a crowded particle claims its nearest neighbour (atomicMin,
+//   so the lowest index wins), and merges when nobody claims it in turn (or the claim is mutual and it
+//   has the lower index). The CPU sorts within a neighbour cell in a canonical order (so that MPI ranks
+//   sum in one order), this backend in its own stable order: the sums round apart, and depths agree to a
+//   tolerance.
 // - A particle that takes rain from its own cell and from cells under its footprint in one call is
 //   scaled once by its total (the CPU scales per share): the same volume, velocities equal to rounding.
 // Results are deterministic: integer atomics and minima only, gathers in sorted order.

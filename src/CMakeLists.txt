@@ -21,6 +21,8 @@ add_library(rainflood_core STATIC
   shallow/shallow_config.cpp
   shallow/cpu_shallow_solver.cpp
   shallow/cell_take.cpp
+  shallow/strips.cpp
+  parallel/comm.cpp
   soil/soil.cpp
   pipeline/coupling.cpp
   pipeline/sph3d_engine.cpp
@@ -32,8 +34,12 @@ add_library(rainflood_core STATIC
   report/colour_ramp.cpp
   report/palettes.cpp
 )
+if(RAINFLOOD_HAS_MPI)
+  target_sources(rainflood_core PRIVATE parallel/mpi_comm.cpp)
+  target_link_libraries(rainflood_core PUBLIC MPI::MPI_CXX)
+endif()
 target_include_directories(rainflood_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(rainflood_core PUBLIC RAINFLOOD_HAS_CUDA=$<BOOL:${RAINFLOOD_HAS_CUDA}>)
+target_compile_definitions(rainflood_core PUBLIC RAINFLOOD_HAS_CUDA=$<BOOL:${RAINFLOOD_HAS_CUDA}> RAINFLOOD_HAS_MPI=$<BOOL:${RAINFLOOD_HAS_MPI}>)
 target_link_libraries(rainflood_core PUBLIC OpenMP::OpenMP_CXX Eigen3::Eigen PRIVATE rainflood_warnings)
 # The per-drop physics must round the same way on the CPU and the GPU (tests/rain/rain_parity_test.cpp):
 # no fused multiply-add contraction in the core either.

@@ -65,6 +65,13 @@ if(RAINFLOOD_WITH_GIS)
   add_test(NAME Demo.qgis_styles COMMAND ${RAINFLOOD_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/report/check_styles.py
            ${CMAKE_CURRENT_BINARY_DIR}/demo_run)
   set_tests_properties(Demo.report_in_browser Demo.qgis_styles PROPERTIES FIXTURES_REQUIRED demo_run TIMEOUT 300)
+  if(RAINFLOOD_HAS_MPI)
+    # `mpirun -np 1, 2, 4 rainflood run` on the sample DEM: the same products bit for bit (GDAL reads them
+    # back), and a rank killed mid-run resumes to the uninterrupted run's products.
+    add_test(NAME Decomposition.RunOnRanksAsUsersDo COMMAND ${RAINFLOOD_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/parallel/ranks_run_test.py
+             $<TARGET_FILE:rainflood> ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR}/sample_dems/demo.toml ${CMAKE_CURRENT_BINARY_DIR}/ranks_run)
+    set_tests_properties(Decomposition.RunOnRanksAsUsersDo PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+  endif()
   foreach(t cli_tests gis_tests)
     add_dependencies(${t} rainflood)
     target_compile_definitions(${t} PRIVATE RAINFLOOD_EXE="$<TARGET_FILE:rainflood>")
@@ -104,6 +111,24 @@ rainflood_test(shallow_tests SOURCES shallow/shallow_physics_test.cpp shallow/sh
 # Its CUDA backend against the CPU backend (skipped without a GPU).
 rainflood_test(shallow_gpu_tests SOURCES shallow/shallow_gpu_parity_test.cpp shallow/shallow_scenes.cpp sph/sph_scenes.cpp
                LIBS rainflood_backends)
+
+# The shallow-water engine over MPI ranks (issue 22): the same scenes on 1, 2 and 4 ranks against one
+# rank, bit for bit. Its own main (MPI_Init); under mpirun when the build has MPI, else on one rank.
+add_executable(parallel_tests parallel/decomposition_test.cpp shallow/shallow_scenes.cpp sph/sph_scenes.cpp)
+target_include_directories(parallel_tests PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
+target_link_libraries(parallel_tests PRIVATE rainflood_core GTest::gtest rainflood_warnings)
+if(RAINFLOOD_HAS_MPI)
+  foreach(ranks 1 2 4)
+    # --oversubscribe: more ranks than CI's 2 cores; one OpenMP thread each. CI runs as root.
+    add_test(NAME Decomposition.OnRanks${ranks}
+             COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe ${MPIEXEC_NUMPROC_FLAG} ${ranks} $<TARGET_FILE:parallel_tests>)
+    set_tests_properties(Decomposition.OnRanks${ranks} PROPERTIES TIMEOUT 600
+                         ENVIRONMENT "OMP_NUM_THREADS=1;OMP_WAIT_POLICY=passive;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+  endforeach()
+else()
+  add_test(NAME Decomposition.OnOneRankWithoutMpi COMMAND parallel_tests)
+  set_tests_properties(Decomposition.OnOneRankWithoutMpi PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_WAIT_POLICY=passive")
+endif()
 
 # Infiltration (src/soil/): Green-Ampt and the constant loss against their analytic answers, on both engines.
 rainflood_test(soil_tests SOURCES soil/infiltration_test.cpp shallow/shallow_scenes.cpp sph/sph_scenes.cpp LIBS rainflood_core)

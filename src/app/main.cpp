@@ -4,12 +4,17 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <iostream>
+
+#include <unistd.h>
 
 #include "app/commands.hpp"
 #include "backends/backend.hpp"
 #include "core/error.hpp"
 #include "core/version.hpp"
+#include "parallel/comm.hpp"
 #include "scenario/scenario.hpp"
 
 namespace {
@@ -36,7 +41,51 @@ std::string joined(int argc, char** argv) {
 
 }  // namespace
 
+namespace {
+
+/// The command's exit code for an error, after its one line: printed by rank 0 (every rank meets the
+/// same bad input), or by any rank for an error of its own; over several ranks every rank then stops.
+FILE* g_own_stderr = stderr;  ///< a rank's stderr before ranks other than 0 were silenced
+
+int fail(const char* what, int code) {
+  const auto world = rainflood::parallel::world();
+  if (world->rank() == 0) {
+    std::cerr << "rainflood: error: " << what << "\n";
+  } else if (std::string(what).find("MPI") != std::string::npos) {
+    std::fprintf(g_own_stderr, "rainflood (rank %d): error: %s\n", world->rank(), what);
+  }
+  if (world->size() > 1) world->abort_all("", code);
+  return code;
+}
+
+int run_main(int argc, char** argv);
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  using namespace rainflood;
+  // Over MPI ranks every rank runs the same command; rank 0 alone prints and writes files.
+  parallel::mpi_start(&argc, &argv);
+  const int launched = parallel::launcher_ranks();
+  if (!parallel::mpi_built() && launched > 1) {
+    const char* rank = std::getenv("OMPI_COMM_WORLD_RANK");
+    if (!rank) rank = std::getenv("PMI_RANK");
+    if (rank && std::atoi(rank) > 0) return 0;  // the one rank is launcher rank 0
+    std::cerr << "rainflood: this build has no MPI (configure with RAINFLOOD_WITH_MPI=ON): running on one rank, not the " << launched
+              << " the launcher asked for\n";
+  }
+  if (parallel::world()->rank() > 0) {
+    g_own_stderr = fdopen(dup(fileno(stderr)), "w");
+    if (!g_own_stderr || !std::freopen("/dev/null", "w", stdout) || !std::freopen("/dev/null", "w", stderr)) return 1;
+  }
+  const int rc = run_main(argc, argv);
+  parallel::mpi_stop();
+  return rc;
+}
+
+namespace {
+
+int run_main(int argc, char** argv) {
   using namespace rainflood;
   CLI::App cli{"rainflood: rain and SPH surface flow over real terrain, with flood maps for GIS"};
   cli.set_version_flag("--version", version_text());
@@ -155,6 +204,9 @@ int main(int argc, char** argv) {
 
   const std::string command_line = joined(argc, argv);
   try {
+    if (parallel::world()->size() > 1 && !*run)
+      throw ConfigError("mpirun started " + std::to_string(parallel::world()->size()) +
+                        " ranks: only `rainflood run` splits its work over ranks; expected one rank for this command");
     if (*info) return app::run_info(info_dem, info_json);
     if (*exp) return app::run_export(export_dem, export_out, command_line);
     if (*samples) return app::run_make_sample_dems(samples_out, command_line);
@@ -181,17 +233,15 @@ int main(int argc, char** argv) {
       return app::run_flood(run_args, command_line);
     }
   } catch (const ConfigError& e) {
-    std::cerr << "rainflood: error: " << e.what() << "\n";
-    return 2;
+    return fail(e.what(), 2);
   } catch (const InputError& e) {
-    std::cerr << "rainflood: error: " << e.what() << "\n";
-    return 2;
+    return fail(e.what(), 2);
   } catch (const BackendUnavailable& e) {
-    std::cerr << "rainflood: error: " << e.what() << "\n";
-    return 3;
+    return fail(e.what(), 3);
   } catch (const std::exception& e) {
-    std::cerr << "rainflood: error: " << e.what() << "\n";
-    return 1;
+    return fail(e.what(), 1);
   }
   return 1;
 }
+
+}  // namespace

@@ -28,6 +28,7 @@
 #include "gis/roughness_reader.hpp"
 #include "gis/soil_reader.hpp"
 #include "gis/storm_reader.hpp"
+#include "parallel/comm.hpp"
 #include "pipeline/coupling.hpp"
 #include "products/flood_products.hpp"
 #include "scenario/scenario.hpp"
@@ -222,6 +223,11 @@ RunSetup set_up_run(const RunArgs& args) {
   RunSetup setup;
   setup.scenario = build_scenario(args);
   const scenario::Scenario& sc = setup.scenario;
+  const int ranks = parallel::world()->size();
+  if (ranks > 1 && sc.engine != "shallow")
+    throw ConfigError(fmt::format("run.engine = \"{}\" runs on one rank and mpirun started {}; expected run.engine = \"shallow\" "
+                                  "(the engine split over ranks) or one rank",
+                                  sc.engine, ranks));
   const backends::Backend backend = backends::parse_backend(sc.backend, "run.backend");
   DemArgs dem_args{sc.dem, sc.crs, sc.memory_limit_gib > 0 ? std::optional<double>(sc.memory_limit_gib) : std::nullopt, sc.engine,
                     sc.sw_resolution_m};
@@ -287,7 +293,10 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   const std::string& rain_backend = setup.rain_backend;
   const std::string& flow_backend = setup.flow_backend;
   products::FloodMaps maps(terrain, sc.arrival_threshold_m);
-  ensure_output_dir(out);
+  // Over MPI ranks every rank steps its strip and computes the same maps; rank 0 alone writes files.
+  const std::shared_ptr<parallel::Comm> world = parallel::world();
+  const bool writer = world->rank() == 0;
+  if (writer) ensure_output_dir(out);
 
   // Outputs: flood.nc on the input's own grid; the scenario as run.
   const std::string history = gis::provenance_line(command_line);
@@ -307,7 +316,8 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   double last_slice = 0;
   std::vector<std::string> rows;
   double wall_before = 0;
-  std::unique_ptr<gis::NetcdfSeriesWriter> nc;
+  std::unique_ptr<gis::NetcdfSeriesWriter> nc;  // rank 0's
+  std::size_t slices = 0;                       // in flood.nc
   if (resuming) {
     resume = read_checkpoint(out / k_checkpoint);
     run.restore_state(resume.engine);
@@ -317,10 +327,12 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
     last_slice = resume.last_slice_s;
     rows = resume.balance_rows;
     wall_before = resume.wall_s;
-    nc = std::make_unique<gis::NetcdfSeriesWriter>(out / "flood.nc", dem.info.grid, nc_vars, nc_opt, resume.slices,
-                                                   resume.last_slice_s);
+    slices = resume.slices;
+    if (writer)
+      nc = std::make_unique<gis::NetcdfSeriesWriter>(out / "flood.nc", dem.info.grid, nc_vars, nc_opt, resume.slices,
+                                                     resume.last_slice_s);
     std::cerr << fmt::format("rainflood: resuming {} at t = {:.1f} s\n", out.string(), run.time());
-  } else {
+  } else if (writer) {
     nc = std::make_unique<gis::NetcdfSeriesWriter>(out / "flood.nc", dem.info.grid, nc_vars, nc_opt);
     nc->write_static("elevation", dem.elevation_on_input);
     gis::write_file_atomically(out / k_scenario_as_run, scenario::to_toml(sc));
@@ -332,8 +344,11 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
     return products::water_state(terrain, run.depth_on_dem(), run.speed_on_dem(), sc.wet_threshold_m);
   };
   auto write_output = [&](double t, const products::WaterState& st) {
-    const auto d = to_input(st.depth), w = to_input(st.wse), v = to_input(st.speed), f = to_input(run.infiltration_on_dem());
-    nc->append(t, {&d, &w, &v, &f});
+    if (writer) {
+      const auto d = to_input(st.depth), w = to_input(st.wse), v = to_input(st.speed), f = to_input(run.infiltration_on_dem());
+      nc->append(t, {&d, &w, &v, &f});
+    }
+    ++slices;
     last_slice = t;
     const pipeline::WaterBalance b = run.balance();
     const double depth_volume = products::volume_under(terrain, st.depth);
@@ -342,23 +357,25 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
     // The shallow engine's depth map holds the particles' volume by construction (2 % allowed); the 3D
     // engine's carpet resolves depth to about the particle spacing (10 %).
     const double allowed = run.name() == "shallow" ? 0.02 : 0.1;
-    if (held > 0 && std::fabs(ratio - 1.0) > allowed)
+    if (writer && held > 0 && std::fabs(ratio - 1.0) > allowed)
       std::cerr << fmt::format("\nrainflood: warning: at t = {:.0f} s the volume under the depth map ({:.4g} m3) is {:.3f} x the "
                                "particles' water ({:.4g} m3); expected {:.2f}..{:.2f} (the depth resolution is about {:.2f} m)\n",
                                t, depth_volume, ratio, held, 1 - allowed, 1 + allowed, run.resolution_m());
     rows.push_back(balance_row(t, b, depth_volume, ratio, products::wet_area(terrain, st.depth, sc.arrival_threshold_m),
                                products::largest_depth(terrain, st.depth)));
+    if (!writer) return;
     std::string csv = std::string(k_balance_header) + "\n";
     for (const auto& r : rows) csv += r + "\n";
     gis::write_file_atomically(out / "mass_balance.csv", csv);
   };
   auto checkpoint = [&](double wall_now) {
     Checkpoint c;
-    c.engine = run.save_state();
+    c.engine = run.save_state();  // every rank's particles, gathered (collective)
+    if (!writer) return;
     c.maps = maps.save_state();
     c.next_output_s = next_output;
     c.last_sample_s = last_sample;
-    c.slices = nc->slice_count();
+    c.slices = slices;
     c.last_slice_s = last_slice;
     c.balance_rows = rows;
     c.wall_s = wall_now;
@@ -373,7 +390,10 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
     return fmt::format("{} particles | water {:.4g} m3 | balance error {:.2g} m3", run.particle_count(),
                        physics::to_m3(b.held), b.error_m3());
   };
-  while (run.time() < end - 1e-9 && !stop_requested()) {
+  // A signal reaches the ranks at different steps: they stop together, at the first step any saw it.
+  auto stop_now = [&]() { return world->any(stop_requested()); };
+  bool stopping = false;
+  while (run.time() < end - 1e-9 && !(stopping = stop_now())) {
     const double dt = run.rain().max_step(std::min({sc.rain_dt_s, next_output - run.time(), end - run.time()}));
     const pipeline::CoupledStep step = run.step(dt);
     const bool output_due = run.time() >= next_output - 1e-9;
@@ -393,9 +413,9 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   }
   progress.update(run.time(), counts, true);
   progress.finish();
-  const bool interrupted = stop_requested();
+  const bool interrupted = stopping;
   if (interrupted) checkpoint(wall_before + progress.wall_seconds());
-  else if (nc->slice_count() == 0 || run.time() > last_slice + 1e-9) write_output(run.time(), current_state());
+  else if (slices == 0 || run.time() > last_slice + 1e-9) write_output(run.time(), current_state());
 
   const core::Grid<float> infiltration = run.infiltration_on_dem();
   // The maps, as COGs on the input's own grid, each with a QGIS style beside it (QGIS loads "<name>.qml" with "<name>.tif").
@@ -416,6 +436,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
       {"final_depth.tif", &maps.final_depth, "water depth at the end of the run", "m", ProductStyle::Depth},
       {"infiltration.tif", &infiltration, "cumulative infiltration into the soil at the end of the run", "m", ProductStyle::Depth}};
   const core::Grid<float> final_on_input = to_input(maps.final_depth);  // also summary.json's on_input_grid
+  if (!writer) return interrupted ? 130 : 0;
   for (const auto& c : cogs) {
     const core::Grid<float> on_input = c.grid == &maps.final_depth ? final_on_input : to_input(*c.grid);
     gis::write_geotiff(out / c.file, on_input, dem.info.grid, {-9999.0, c.what, c.unit, history});
@@ -444,6 +465,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   j["wall_time_s"] = wall_before + progress.wall_seconds();
   j["engine"] = run.name();
   j["backend"] = {{"rain", rain_backend}, {"flow", flow_backend}};
+  j["ranks"] = world->size();
   j["particles"] = {{"now", run.particle_count()}, {"born", run.births()}};
   j["particle_spacing_m"] = run.resolution_m();
   j["volume_m3"] = {{"rain_in", physics::to_m3(b.rain_delivered)},         {"inflow_in", physics::to_m3(b.inflow_delivered)},
@@ -485,7 +507,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
                            b.closes() ? "closes exactly" : "DOES NOT CLOSE");
   std::cout << fmt::format("run: maps in {}: max_depth.tif, max_speed.tif, time_of_max_depth.tif, arrival_time.tif, duration.tif, "
                            "hazard.tif, final_depth.tif, infiltration.tif (each with a QGIS .qml style); flood.nc ({} slices), mass_balance.csv, summary.json, {}\n",
-                           out.string(), nc->slice_count(), k_scenario_as_run);
+                           out.string(), slices, k_scenario_as_run);
   std::cout << fmt::format("run: report {} (open it in a browser), with max_depth.png, hazard.png and arrival_time.png\n",
                            report.string());
   if (interrupted) {

@@ -1,3 +1,4 @@
+#include "parallel/comm.hpp"
 #include "backends/backend.hpp"
 
 #include "core/error.hpp"
@@ -79,10 +80,12 @@ std::unique_ptr<shallow::Solver> make_shallow_solver(Backend backend, const terr
   const GpuStatus gpu = gpu_status();
   const bool on_gpu = runs_on_gpu(backend, gpu);
   std::unique_ptr<shallow::Solver> solver;
+  const std::shared_ptr<parallel::Comm> ranks = parallel::world();
 #if RAINFLOOD_HAS_CUDA
-  if (on_gpu) solver = cuda::make_cuda_shallow_solver(terrain, config);
+  // The CUDA backend runs one rank; over several ranks each one steps its strip on its CPUs.
+  if (on_gpu && ranks->size() == 1) solver = cuda::make_cuda_shallow_solver(terrain, config);
 #endif
-  if (!solver) solver = shallow::make_cpu_solver(terrain, config);
+  if (!solver) solver = shallow::make_cpu_solver(terrain, config, ranks);
   chosen = chosen_text(backend, gpu, on_gpu, solver->backend_name(), false);  // the rain already said why
   return solver;
 }

@@ -1,23 +1,32 @@
 // The CPU (OpenMP) backend of the shallow-water SPH engine. Every pass is a gather over a fixed,
 // sorted neighbour order, so the results do not depend on the thread count (bit for bit).
 //
+// Over MPI ranks (issue 22, docs/parallel.md) each rank owns a strip of DEM rows and the particles in
+// it, and sees the other ranks' particles within reach (the halo) for the passes; the canonical order
+// within a neighbour cell and a merge that reads only its neighbourhood make every rank count give the
+// one-rank numbers, bit for bit.
+//
 // One step (symplectic Euler):
-//   1. sort the particles by neighbour cell (a stable counting sort);
+//   1. sort the particles by neighbour cell (a counting sort), within a cell in the canonical order;
 //   2. depth by summation with a variable h, per particle by fixed-point iteration;
 //   3. forces: the variational pressure pairs, the raster's bed slope and Monaghan's artificial
 //      viscosity, with mirror images across closed domain edges;
 //   4. kick, implicit Manning friction, drift; walls reflect, open edges and nodata take the
 //      particles that cross them as outflow;
-//   5. split particles that spread too thin, merge those that crowd (volume exact, momentum kept).
+//   5. merge the particles that crowd (a matching, as on the GPU), split those that spread too thin
+//      (volume exact, momentum kept); particles that crossed into another rank's rows move there.
 #include <omp.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <tuple>
 
+#include "parallel/comm.hpp"
 #include "physics/shallow_passes.hpp"
 #include "shallow/shallow_solver.hpp"
+#include "shallow/strips.hpp"
 #include "sph/solver.hpp"
 
 namespace rainflood::shallow {
@@ -32,27 +41,33 @@ constexpr std::uint32_t k_no_particle = physics::k_no_shallow_particle;
 
 class CpuSolver final : public Solver {
 public:
-  CpuSolver(const terrain::Terrain& t, const ShallowConfig& c)
+  CpuSolver(const terrain::Terrain& t, const ShallowConfig& c, std::shared_ptr<parallel::Comm> comm)
       : m_valid(t.valid), m_bed(sph::bed_elevations(t, 0.0)), m_manning(sph::manning_per_cell(t)), m_config(c),
-        m_k(solver_constants(t, c)), m_p(m_k.params) {
+        m_k(solver_constants(t, c)), m_p(m_k.params), m_comm(comm ? std::move(comm) : parallel::local_comm()),
+        m_strips(Strips::even(m_p.ny, m_comm->size())) {
     m_near_nodata_wall = near_nodata_walls(m_valid, m_p.nodata_open, m_k.h_max, m_p.cell_dx, m_p.cell_dy);
+    m_valid_in_row.assign(static_cast<std::size_t>(m_p.ny), 0);
+    for (std::size_t c2 = 0; c2 < m_valid.size(); ++c2) m_valid_in_row[c2 / static_cast<std::size_t>(m_p.nx)] += m_valid.data[c2];
   }
 
   [[nodiscard]] std::string backend_name() const override {
-    return "cpu-openmp (" + std::to_string(omp_get_max_threads()) + " threads)";
+    std::string name = "cpu-openmp (" + std::to_string(omp_get_max_threads()) + " threads)";
+    if (ranks() > 1) name += " x " + std::to_string(ranks()) + " MPI ranks";
+    return name;
   }
 
   void add_particles(const Particles& b) override {
     invalidate();
     const Particles in = prepared_particles(b, m_k);
     for (std::size_t k = 0; k < in.size(); ++k) {
+      if (!owns(in.y[k])) continue;  // every rank is given the same list: each keeps its own
       m_s.push(in.x[k], in.y[k], in.volume[k], in.u[k], in.v[k]);
       m_s.d.back() = in.d[k];
       m_s.h.back() = in.h[k];
-      m_held += in.volume[k];
     }
     m_ax.resize(m_s.size(), 0.0f);
     m_ay.resize(m_s.size(), 0.0f);
+    sync_totals(nullptr);
   }
 
   [[nodiscard]] double stable_dt() override {
@@ -63,7 +78,8 @@ public:
     const physics::ShallowTerrainView t = terrain_view();
 #pragma omp parallel for schedule(static) reduction(min : dt)
     for (std::int64_t i = 0; i < n; ++i) dt = std::min(dt, physics::shallow_particle_dt(p, t, m_p, cfl, i));
-    return std::isfinite(dt) ? static_cast<double>(dt) : 60.0;
+    const double all = m_comm->min(static_cast<double>(dt));
+    return std::isfinite(all) ? all : 60.0;
   }
 
   StepReport step(double dt_d) override {
@@ -71,24 +87,33 @@ public:
     StepReport r;
     r.dt = dt_d;
     const auto dt = static_cast<float>(dt_d);
-    if (m_s.size() > 0) {
-      sort_and_bin();
+    if (m_count_all > 0) {
+      if (ranks() > 1 && m_steps % k_rebalance_steps == 0) rebalance();
+      const NeighbourCells cells = neighbour_cells_for(m_comm->max(largest_h()), m_k);
+      attach_halo(step_halo_width(cells.size));
+      sort_and_bin(cells);
       depth_pass();
       force_pass();
-      r.left = integrate(dt, r);
-      split_and_merge(r);
+      integrate(dt, r);
+      merge_drop_and_split(r);
+      migrate();
     }
     m_time += dt_d;
     ++m_steps;
+    sync_totals(&r);
     return r;
   }
 
   [[nodiscard]] core::Grid<std::uint8_t> wet_cells() override {
-    refresh_cover();
     core::Grid<std::uint8_t> wet(m_p.nx, m_p.ny, 0);
-    for (std::size_t i = 0; i < m_s.size(); ++i) wet.data[dem_cell(m_s.x[i], m_s.y[i])] = 1;
+    attach_halo(cover_halo_width());
+    refresh_cover();
+    for (std::size_t i = 0; i < m_s.size(); ++i)
+      if (!is_halo(i)) wet.data[dem_cell(m_s.x[i], m_s.y[i])] = 1;
     for (std::size_t c = 0; c < wet.size(); ++c)
       if (m_cover_owner[c] != k_no_particle) wet.data[c] = 1;
+    detach_halo();
+    m_comm->max(wet.data);  // each rank filled its own rows
     return wet;
   }
 
@@ -105,20 +130,25 @@ public:
   }
 
   void add_cell_volume(const core::Grid<VolumeCount>& volume) override {
+    attach_halo(cover_halo_width());
     refresh_cover();  // the footprints of the particles as wet_cells() saw them
-    // Particles per cell, in their present order (deterministic).
+    // Particles per cell, and the first of them in the canonical order (it takes the remainder).
     const std::size_t cells = volume.size();
+    const std::size_t row0 = static_cast<std::size_t>(my_first_row()) * m_p.nx, row1 = static_cast<std::size_t>(my_end_row()) * m_p.nx;
     std::vector<std::uint32_t> count(cells, 0);
-    std::vector<std::uint32_t> first(cells, std::numeric_limits<std::uint32_t>::max());
+    std::vector<std::uint32_t> first(cells, k_no_particle);
     for (std::size_t i = 0; i < m_s.size(); ++i) {
+      if (is_halo(i)) continue;
       const std::size_t c = dem_cell(m_s.x[i], m_s.y[i]);
       if (volume.data[c] == 0) continue;
-      if (count[c]++ == 0) first[c] = static_cast<std::uint32_t>(i);
+      ++count[c];
+      if (first[c] == k_no_particle || comes_first(static_cast<std::uint32_t>(i), first[c])) first[c] = static_cast<std::uint32_t>(i);
     }
     const auto n = static_cast<std::int64_t>(m_s.size());
     int too_full = 0;
 #pragma omp parallel for schedule(static) reduction(max : too_full)
     for (std::int64_t i = 0; i < n; ++i) {
+      if (is_halo(static_cast<std::size_t>(i))) continue;
       const std::size_t c = dem_cell(m_s.x[i], m_s.y[i]);
       const VolumeCount add = volume.data[c];
       if (add == 0) continue;
@@ -126,32 +156,55 @@ public:
       const VolumeCount mine = share + (first[c] == static_cast<std::uint32_t>(i) ? add - share * count[c] : 0);
       if (!take_rain(static_cast<std::size_t>(i), mine)) too_full = 1;
     }
-    // A cell with no particle centre but under a particle's footprint gives its rain to that particle
-    // (cells in order, so the sums are the same on every run).
-    for (std::size_t c = 0; c < cells && !too_full; ++c) {
+    // A cell with no particle centre but under a particle's footprint gives its rain to that particle,
+    // cells in order (so the sums are the same on every run and every rank count): the particle may be
+    // another rank's, which then takes it in the same order.
+    std::vector<RainShare> shares;
+    std::vector<parallel::Writer> to(static_cast<std::size_t>(ranks()));
+    for (std::size_t c = row0; c < row1; ++c) {
       const VolumeCount add = volume.data[c];
       const std::uint32_t i = m_cover_owner[c];
       if (add == 0 || count[c] > 0 || i == k_no_particle) continue;
-      if (!take_rain(i, add)) too_full = 1;
+      if (!is_halo(i)) {
+        shares.push_back({c, i, add});
+      } else {
+        parallel::Writer& w = to[static_cast<std::size_t>(m_halo_rank[i])];
+        w.put<std::uint64_t>(c);
+        w.put<std::uint32_t>(m_halo_tag[i]);
+        w.put<VolumeCount>(add);
+      }
     }
-    if (too_full) {
+    if (ranks() > 1) {
+      std::vector<parallel::Bytes> out(to.size());
+      for (std::size_t q = 0; q < to.size(); ++q) out[q] = to[q].take();
+      for (const parallel::Bytes& msg : m_comm->all_to_all(out)) {
+        parallel::Reader rd(msg);
+        while (!rd.done()) {
+          const auto c = static_cast<std::size_t>(rd.get<std::uint64_t>());
+          const auto i = rd.get<std::uint32_t>();
+          shares.push_back({c, i, rd.get<VolumeCount>()});
+        }
+      }
+      std::sort(shares.begin(), shares.end(), [](const RainShare& a, const RainShare& b) { return a.cell < b.cell; });
+    }
+    for (const RainShare& s : shares)
+      if (!too_full && !take_rain(s.particle, s.volume)) too_full = 1;
+    if (m_comm->any(too_full != 0)) {
+      detach_halo();
       invalidate();
       throw NumericalError(particle_cap_message(m_time, m_k.resolution));
     }
     Particles born;
-    for (std::size_t c = 0; c < cells; ++c) {
+    for (std::size_t c = row0; c < row1; ++c) {
       const VolumeCount add = volume.data[c];
-      m_held += add;
       if (add == 0 || count[c] > 0 || m_cover_owner[c] != k_no_particle) continue;
       const int ix = static_cast<int>(c % static_cast<std::size_t>(m_p.nx));
       const int iy = static_cast<int>(c / static_cast<std::size_t>(m_p.nx));
       born.push((static_cast<float>(ix) + 0.5f) * m_p.cell_dx, (static_cast<float>(iy) + 0.5f) * m_p.cell_dy, add);
     }
-    if (born.size()) {
-      for (auto v : born.volume) m_held -= v;  // add_particles books them
-      add_particles(born);
-    }
+    detach_halo();
     invalidate();  // the volumes changed: the maps and the footprints
+    add_particles(born);  // own rows only; books the totals (collective)
   }
 
   [[nodiscard]] core::Grid<float> depth_map() override {
@@ -163,45 +216,249 @@ public:
     return m_speed_map;
   }
 
+  /// This rank's particles.
   [[nodiscard]] const Particles& particles() override { return m_s; }
-  [[nodiscard]] std::int64_t particle_count() const override { return static_cast<std::int64_t>(m_s.size()); }
-  [[nodiscard]] VolumeTotal held() const override { return m_held; }
-  [[nodiscard]] VolumeTotal outflow() const override { return m_outflow; }
+  [[nodiscard]] std::int64_t particle_count() const override { return m_count_all; }
+  [[nodiscard]] VolumeTotal held() const override { return m_held_all; }
+  [[nodiscard]] VolumeTotal outflow() const override { return m_outflow_all; }
   [[nodiscard]] double time() const override { return m_time; }
-  [[nodiscard]] std::int64_t splits() const override { return m_splits; }
-  [[nodiscard]] std::int64_t merges() const override { return m_merges; }
+  [[nodiscard]] std::int64_t splits() const override { return m_splits_all; }
+  [[nodiscard]] std::int64_t merges() const override { return m_merges_all; }
   [[nodiscard]] VolumeCount birth_volume() const override { return m_k.birth_volume; }
   [[nodiscard]] double resolution_m() const override { return m_k.resolution; }
 
+  /// Every rank's particles (gathered in rank order on every rank) and the totals of all of them.
   [[nodiscard]] SolverState save_state() const override {
     SolverState s;
     s.particles = m_s;
     s.ax = m_ax;
     s.ay = m_ay;
-    s.outflow = m_outflow;
+    if (ranks() > 1) {
+      parallel::Writer w;
+      put_particles(w, m_s, m_ax, m_ay);
+      const parallel::Bytes all = m_comm->all_gather(w.take());
+      s = SolverState{};
+      parallel::Reader rd(all);
+      while (!rd.done()) get_particles(rd, s.particles, s.ax, s.ay);
+    }
+    s.outflow = m_outflow_all;
     s.time = m_time;
     s.steps = m_steps;
-    s.splits = m_splits;
-    s.merges = m_merges;
+    s.splits = m_splits_all;
+    s.merges = m_merges_all;
     return s;
   }
 
+  /// Takes the particles of this rank's rows from a whole state (saved on any number of ranks).
   void restore_state(const SolverState& s) override {
     invalidate();
-    m_s = s.particles;
-    m_outflow = s.outflow;
+    m_s.clear();
+    m_ax.clear();
+    m_ay.clear();
+    for (std::size_t i = 0; i < s.particles.size(); ++i) {
+      if (!owns(s.particles.y[i])) continue;
+      const Particles& q = s.particles;
+      m_s.push(q.x[i], q.y[i], q.volume[i], q.u[i], q.v[i]);
+      m_s.d.back() = q.d[i];
+      m_s.h.back() = q.h[i];
+      m_ax.push_back(i < s.ax.size() ? s.ax[i] : 0.0f);
+      m_ay.push_back(i < s.ay.size() ? s.ay[i] : 0.0f);
+    }
+    const bool first = rank() == 0;  // the totals live on rank 0; the others count from 0
+    m_outflow = first ? s.outflow : 0;
+    m_splits = first ? s.splits : 0;
+    m_merges = first ? s.merges : 0;
     m_time = s.time;
     m_steps = s.steps;
-    m_splits = s.splits;
-    m_merges = s.merges;
-    m_held = m_s.total_volume();
-    m_ax = s.ax;
-    m_ay = s.ay;
-    m_ax.resize(m_s.size(), 0.0f);
-    m_ay.resize(m_s.size(), 0.0f);
+    sync_totals(nullptr);
   }
 
 private:
+  /// A footprint's rain for a particle: cell, the particle's index on its rank, counts.
+  struct RainShare {
+    std::size_t cell;
+    std::uint32_t particle;
+    VolumeCount volume;
+  };
+  /// Steps between two rebalancings of the strips (the results do not depend on the strips).
+  static constexpr std::uint64_t k_rebalance_steps = 64;
+
+  [[nodiscard]] int rank() const { return m_comm->rank(); }
+  [[nodiscard]] int ranks() const { return m_comm->size(); }
+  [[nodiscard]] int my_first_row() const { return m_strips.first_row[rank()]; }
+  [[nodiscard]] int my_end_row() const { return m_strips.first_row[rank() + 1]; }
+  [[nodiscard]] int row_of(float y) const { return std::clamp(static_cast<int>(std::floor(y / m_p.cell_dy)), 0, m_p.ny - 1); }
+  [[nodiscard]] bool owns(float y) const {
+    const int row = row_of(y);
+    return row >= my_first_row() && row < my_end_row();
+  }
+  [[nodiscard]] bool is_halo(std::size_t i) const { return !m_halo_rank.empty() && m_halo_rank[i] >= 0; }
+
+  /// The canonical order of two particles: by y, x, then the rest of their state. Every rank sorts its
+  /// particles and its halo by it, so sums over neighbours run in the same order whatever the ranks;
+  /// two particles equal in all of it are interchangeable.
+  [[nodiscard]] bool comes_first(std::uint32_t a, std::uint32_t b) const {
+    auto key = [this](std::uint32_t i) {
+      return std::make_tuple(m_s.y[i], m_s.x[i], m_s.volume[i], m_s.u[i], m_s.v[i], m_s.h[i], m_s.d[i], m_ax[i], m_ay[i]);
+    };
+    return key(a) < key(b);
+  }
+
+  [[nodiscard]] float largest_h() const {
+    float h_top = 0;
+    for (std::size_t i = 0; i < m_s.size(); ++i)
+      if (!is_halo(i)) h_top = std::max(h_top, m_s.h[i]);
+    return h_top;
+  }
+
+  // --- the halo: the other ranks' particles within reach of this rank's rows ----------------------
+  /// How far beyond its rows a rank must see for a step to give its particles the one-rank numbers: the
+  /// merge's matching (3 partner reaches), the forces' and the depths' pairs (2 cells each), one cell
+  /// for the drift.
+  [[nodiscard]] float step_halo_width(float cell) const {
+    const float partner_reach = std::max(cell, m_k.resolution);
+    return 3.0f * partner_reach + 5.0f * cell;
+  }
+  /// The widest footprint (the disc of V / d), so that a rank sees every particle that covers its cells.
+  [[nodiscard]] float cover_halo_width() {
+    if (ranks() == 1) return 0;
+    float r = 0;
+    for (std::size_t i = 0; i < m_s.size(); ++i)
+      if (m_s.d[i] > 0) r = std::max(r, std::sqrt(static_cast<float>(m_s.volume[i]) * physics::k_volume_unit_f / m_s.d[i] / 3.14159265f));
+    return m_comm->max(r) + m_p.cell_dx + m_p.cell_dy;
+  }
+
+  /// Calls f on each array of a particle message, in the message's order.
+  template <class P, class A, class F>
+  static void each_array(P& s, A& ax, A& ay, const F& f) {
+    f(s.x), f(s.y), f(s.u), f(s.v), f(s.d), f(s.h), f(s.volume), f(ax), f(ay);
+  }
+  static void put_particles(parallel::Writer& w, const Particles& s, const std::vector<float>& ax, const std::vector<float>& ay) {
+    each_array(s, ax, ay, [&w](const auto& a) { w.put_array(a); });
+  }
+  static void get_particles(parallel::Reader& rd, Particles& s, std::vector<float>& ax, std::vector<float>& ay) {
+    each_array(s, ax, ay, [&rd](auto& a) { rd.get_array_append(a); });
+  }
+  /// The particles of indices `pick` as a message.
+  parallel::Bytes pack(const std::vector<std::uint32_t>& pick, bool with_tags) const {
+    Particles s;
+    std::vector<float> ax, ay;
+    for (std::uint32_t i : pick) {
+      s.push(m_s.x[i], m_s.y[i], m_s.volume[i], m_s.u[i], m_s.v[i]);
+      s.d.back() = m_s.d[i];
+      s.h.back() = m_s.h[i];
+      ax.push_back(m_ax[i]);
+      ay.push_back(m_ay[i]);
+    }
+    parallel::Writer w;
+    put_particles(w, s, ax, ay);
+    if (with_tags) w.put_array(pick);
+    return w.take();
+  }
+
+  /// Appends the other ranks' particles within `width` [m] of this rank's rows, marked as halo (with
+  /// their rank and their index there). A single rank has none.
+  void attach_halo(float width) {
+    if (ranks() == 1) return;
+    m_halo_rank.assign(m_s.size(), -1);
+    m_halo_tag.assign(m_s.size(), 0);
+    const auto n = static_cast<std::uint32_t>(m_s.size());
+    std::vector<parallel::Bytes> out(static_cast<std::size_t>(ranks()));
+    for (int q = 0; q < ranks(); ++q) {
+      if (q == rank()) continue;
+      const float y0 = static_cast<float>(m_strips.first_row[q]) * m_p.cell_dy - width;
+      const float y1 = static_cast<float>(m_strips.first_row[q + 1]) * m_p.cell_dy + width;
+      std::vector<std::uint32_t> pick;
+      for (std::uint32_t i = 0; i < n; ++i)
+        if (m_s.y[i] >= y0 && m_s.y[i] < y1) pick.push_back(i);
+      out[static_cast<std::size_t>(q)] = pack(pick, true);
+    }
+    const std::vector<parallel::Bytes> in = m_comm->all_to_all(out);
+    for (int q = 0; q < ranks(); ++q) {
+      if (q == rank()) continue;
+      parallel::Reader rd(in[static_cast<std::size_t>(q)]);
+      const std::size_t before = m_s.size();
+      get_particles(rd, m_s, m_ax, m_ay);
+      rd.get_array_append(m_halo_tag);
+      m_halo_rank.resize(m_s.size(), q);
+      if (m_halo_tag.size() != m_s.size() || before > m_s.size()) throw Error("internal: a halo message from rank " + std::to_string(q) + " is malformed");
+    }
+    m_area.resize(m_s.size());
+  }
+  /// Drops the halo, keeping the order of this rank's particles.
+  void detach_halo() {
+    if (m_halo_rank.empty()) return;
+    std::vector<std::uint8_t> gone(m_s.size(), 0);
+    bool any = false;
+    for (std::size_t i = 0; i < m_s.size(); ++i)
+      if (m_halo_rank[i] >= 0) gone[i] = 1, any = true;
+    m_halo_rank.clear();
+    m_halo_tag.clear();
+    if (!any) return;
+    m_area.resize(m_s.size());
+    compact(gone);
+    m_cover_fresh = false;
+  }
+
+  /// Sends every particle outside this rank's rows to the rank that owns its row.
+  void migrate() {
+    if (ranks() == 1) return;
+    std::vector<std::vector<std::uint32_t>> leaving(static_cast<std::size_t>(ranks()));
+    std::vector<std::uint8_t> gone(m_s.size(), 0);
+    for (std::size_t i = 0; i < m_s.size(); ++i) {
+      const int q = m_strips.owner(row_of(m_s.y[i]));
+      if (q == rank()) continue;
+      leaving[static_cast<std::size_t>(q)].push_back(static_cast<std::uint32_t>(i));
+      gone[i] = 1;
+    }
+    std::vector<parallel::Bytes> out(leaving.size());
+    for (std::size_t q = 0; q < leaving.size(); ++q) out[q] = pack(leaving[q], false);
+    const std::vector<parallel::Bytes> in = m_comm->all_to_all(out);
+    m_area.resize(m_s.size());
+    compact(gone);
+    for (const parallel::Bytes& msg : in) {
+      parallel::Reader rd(msg);
+      get_particles(rd, m_s, m_ax, m_ay);
+    }
+    m_area.resize(m_s.size());
+  }
+
+  /// New strips with about the same particles (and a share for the cells, whose maps and rain each rank
+  /// does) on every rank. The same on every rank: the counts per row are summed over all of them.
+  void rebalance() {
+    std::vector<std::int64_t> per_row(static_cast<std::size_t>(m_p.ny), 0);
+    for (float y : m_s.y) ++per_row[static_cast<std::size_t>(row_of(y))];
+    m_comm->sum(per_row);
+    std::vector<double> weight(per_row.size());
+    for (std::size_t r = 0; r < weight.size(); ++r) weight[r] = static_cast<double>(per_row[r]) + 0.05 * m_valid_in_row[r];
+    m_strips = Strips::balanced(weight, ranks());
+    migrate();
+  }
+
+  /// The totals over every rank after a collective change (a step, new water, a restore).
+  void sync_totals(StepReport* r) {
+    m_held = m_s.total_volume();
+    std::vector<VolumeTotal> vol{m_held, m_outflow};
+    std::vector<std::int64_t> counts{static_cast<std::int64_t>(m_s.size()), m_splits, m_merges, r ? r->left : 0, r ? r->splits : 0,
+                                     r ? r->merges : 0};
+    if (ranks() > 1) {
+      m_comm->sum(vol);
+      m_comm->sum(counts);
+    }
+    m_held_all = vol[0];
+    m_outflow_all = vol[1];
+    m_count_all = counts[0];
+    m_splits_all = counts[1];
+    m_merges_all = counts[2];
+    if (r && ranks() > 1) {
+      r->left = counts[3];
+      r->splits = static_cast<int>(counts[4]);
+      r->merges = static_cast<int>(counts[5]);
+      r->max_speed = m_comm->max(r->max_speed);
+      r->max_depth = m_comm->max(r->max_depth);
+    }
+  }
+
   // --- views for the shared passes (physics/shallow_passes.hpp) -------------------------------------
   [[nodiscard]] physics::ShallowTerrainView terrain_view() const {
     return {m_bed.data.data(), m_valid.data.data(), m_near_nodata_wall.data.data(), m_manning.empty() ? nullptr : m_manning.data(),
@@ -220,12 +477,9 @@ private:
   [[nodiscard]] std::size_t dem_cell(float x, float y) const { return static_cast<std::size_t>(terrain_view().cell_of(x, y)); }
 
   // --- 1. sort ------------------------------------------------------------------------------------
-  void sort_and_bin() {
+  /// Sorts the particles (and the halo) by neighbour cell, and within a cell in the canonical order.
+  void sort_and_bin(const NeighbourCells& cells_now) {
     m_cover_fresh = false;  // the owners are particle indices, which the sort permutes
-    float h_top = 0;
-    for (float h : m_s.h) h_top = std::max(h_top, h);
-    // Cells at least the largest h (so 2h fits two cells) and the splat's h, with room for h to grow.
-    const NeighbourCells cells_now = neighbour_cells_for(h_top, m_k);
     m_nb_size = cells_now.size;
     m_nbx = cells_now.nx;
     m_nby = cells_now.ny;
@@ -233,6 +487,8 @@ private:
     const std::size_t cells = static_cast<std::size_t>(m_nbx) * static_cast<std::size_t>(m_nby);
     m_start.assign(cells + 1, 0);
     m_key.resize(n);
+    m_ax.resize(n, 0.0f);
+    m_ay.resize(n, 0.0f);
     const physics::ShallowNeighbours grid = neighbours();
     for (std::size_t i = 0; i < n; ++i) {
       m_key[i] = grid.cell_of(m_s.x[i], m_s.y[i]);
@@ -242,6 +498,12 @@ private:
     std::vector<std::uint32_t> fill(m_start.begin(), m_start.end() - 1);
     m_order.resize(n);
     for (std::size_t i = 0; i < n; ++i) m_order[fill[m_key[i]]++] = static_cast<std::uint32_t>(i);
+    const auto cell_count = static_cast<std::int64_t>(cells);
+#pragma omp parallel for schedule(dynamic, 1024)
+    for (std::int64_t c = 0; c < cell_count; ++c)
+      if (m_start[c + 1] - m_start[c] > 1)
+        std::sort(m_order.begin() + m_start[c], m_order.begin() + m_start[c + 1],
+                  [this](std::uint32_t a, std::uint32_t b) { return comes_first(a, b); });
     permute(m_s.x);
     permute(m_s.y);
     permute(m_s.u);
@@ -249,10 +511,12 @@ private:
     permute(m_s.d);
     permute(m_s.h);
     permute(m_s.volume);
-    m_ax.resize(n, 0.0f);
-    m_ay.resize(n, 0.0f);
     permute(m_ax);
     permute(m_ay);
+    if (!m_halo_rank.empty()) {
+      permute(m_halo_rank);
+      permute(m_halo_tag);
+    }
     m_area.resize(n);
   }
   template <class T>
@@ -264,7 +528,8 @@ private:
     for (std::int64_t k = 0; k < n; ++k) tmp[k] = a[m_order[k]];
     std::copy(tmp, tmp + n, a.begin());
   }
-  // --- 2. depth, 3. forces -----------------------------------------------------------------------
+  // --- 2. depth, 3. forces (for the halo too: its particles near this rank's rows come out as their
+  // own rank computes them, and the merge reads them) ---------------------------------------------
   void depth_pass() {
     const auto n = static_cast<std::int64_t>(m_s.size());
     const physics::ShallowParticlesView p = particles_view();
@@ -273,9 +538,7 @@ private:
     const physics::ShallowPassParams pp = pass_params();  // h_hi = the cell size: 2h stays inside the cells searched
 #pragma omp parallel for schedule(dynamic, 256)
     for (std::int64_t i = 0; i < n; ++i) physics::shallow_depth(p, nb, t, m_p, pp, i);
-    float h_top = 0;
-    for (float hh : m_s.h) h_top = std::max(h_top, hh);
-    m_h_top = h_top;
+    m_h_top = m_comm->max(largest_h());
     // The largest h in each neighbour cell: a pair (i, j) interacts within h_i + h_j, so the force pass
     // skips the cells too far for any of their particles.
     m_cell_h.assign(static_cast<std::size_t>(m_nbx) * m_nby, 0.0f);
@@ -293,8 +556,9 @@ private:
     for (std::int64_t i = 0; i < n; ++i) physics::shallow_force(p, nb, t, m_p, pp, i);
   }
 
-  // --- 5. integrate -------------------------------------------------------------------------------
-  std::int64_t integrate(float dt, StepReport& r) {
+  // --- 4. integrate -------------------------------------------------------------------------------
+  /// Kick and drift of every particle; this rank books the outflow of its own.
+  void integrate(float dt, StepReport& r) {
     const auto n = static_cast<std::int64_t>(m_s.size());
     m_leaving.assign(static_cast<std::size_t>(n), 0);
     float vmax = 0, dmax = 0;
@@ -305,21 +569,21 @@ private:
     for (std::int64_t i = 0; i < n; ++i) {
       const physics::ShallowMove move = physics::shallow_kick_drift(p, t, m_p, dt, i);
       m_leaving[i] = move.leaving ? 1 : 0;
+      if (is_halo(static_cast<std::size_t>(i))) continue;
       if (!move.finite) bad = true;
       vmax = std::max(vmax, std::sqrt(m_s.u[i] * m_s.u[i] + m_s.v[i] * m_s.v[i]));
       dmax = std::max(dmax, m_s.d[i]);
     }
-    if (bad) throw NumericalError(non_finite_message(m_time, dt));
+    if (m_comm->any(bad)) throw NumericalError(non_finite_message(m_time, dt));
     r.max_speed = vmax;
     r.max_depth = dmax;
     std::int64_t left = 0;
     for (std::int64_t i = 0; i < n; ++i)
-      if (m_leaving[i]) {
+      if (m_leaving[i] && !is_halo(static_cast<std::size_t>(i))) {
         m_outflow += m_s.volume[i];
-        m_held -= m_s.volume[i];
         ++left;
       }
-    return left;  // split_and_merge removes them, after its search on this step's neighbour grid
+    r.left = left;  // merge_drop_and_split removes them, after its search on this step's neighbour grid
   }
 
   /// Resizes every particle array to n.
@@ -328,39 +592,63 @@ private:
     m_s.volume.resize(n);
   }
 
-  /// Drops the particles marked in `gone`, keeping the order of the rest.
+  /// Drops the particles marked in `gone`, keeping the order of the rest (the halo's marks with them).
   void compact(const std::vector<std::uint8_t>& gone) {
     const physics::ShallowParticlesView p = particles_view();
+    const bool halo = !m_halo_rank.empty();
     std::int64_t k = 0;
     for (std::int64_t i = 0; i < p.n; ++i) {
       if (gone[static_cast<std::size_t>(i)]) continue;
-      if (k != i) physics::shallow_copy_particle(p, i, p, k);
+      if (k != i) {
+        physics::shallow_copy_particle(p, i, p, k);
+        if (halo) m_halo_rank[k] = m_halo_rank[i], m_halo_tag[k] = m_halo_tag[i];
+      }
       ++k;
     }
     resize_particles(static_cast<std::size_t>(k));
+    if (halo) m_halo_rank.resize(static_cast<std::size_t>(k)), m_halo_tag.resize(static_cast<std::size_t>(k));
   }
 
-  // --- 6. split and merge -------------------------------------------------------------------------
-  void split_and_merge(StepReport& r) {
+  // --- 5. merge, drop the halo, split -------------------------------------------------------------
+  /// Merging is a matching, as on the GPU: a crowded particle claims its nearest neighbour (the first in
+  /// the sorted order wins a claim), and absorbs it when nobody claims the claimer in turn (or the claim
+  /// is mutual and it comes first). Every decision reads only particles within three partner reaches,
+  /// so a rank decides its own pairs, and those across its rows' edges, as one rank would.
+  void merge_drop_and_split(StepReport& r) {
     const float res2 = m_k.resolution * m_k.resolution;
     const float a_max = static_cast<float>(m_config.split_area) * res2;
     const float a_min = static_cast<float>(m_config.merge_area) * res2;
     const std::size_t n = m_s.size();
+    const auto ni = static_cast<std::int64_t>(n);
     const physics::ShallowTerrainView t = terrain_view();
-    // Merge (serial, in order: deterministic): a crowded particle joins its nearest free neighbour.
-    // The particles that left this step are dropped with the merged ones.
-    std::vector<std::uint8_t>& gone = m_leaving;
-    int merges = 0;
     const physics::ShallowParticlesView p = particles_view();  // no array changes size while merging
     const physics::ShallowNeighbours nb = neighbours();
-    for (std::size_t i = 0; i < n; ++i) {
-      if (gone[i] || !(m_area[i] < a_min)) continue;
-      const std::uint32_t j = physics::shallow_merge_partner(p, nb, gone.data(), m_k.resolution, static_cast<std::int64_t>(i));
-      if (j == physics::k_no_shallow_particle || !physics::shallow_merge_into(p, t, static_cast<std::int64_t>(i), j)) continue;
-      gone[j] = 1;
-      ++merges;
+    m_partner.assign(n, k_no_particle);
+    m_claim.assign(n, k_no_particle);
+#pragma omp parallel for schedule(dynamic, 256)
+    for (std::int64_t i = 0; i < ni; ++i)
+      if (!m_leaving[i] && m_area[i] < a_min) m_partner[i] = physics::shallow_merge_partner(p, nb, m_leaving.data(), m_k.resolution, i);
+    for (std::size_t i = 0; i < n; ++i)
+      if (m_partner[i] != k_no_particle) m_claim[m_partner[i]] = std::min(m_claim[m_partner[i]], static_cast<std::uint32_t>(i));
+    // The absorber i is written and its partner j only read: a claimed particle absorbs nobody.
+    std::vector<std::uint8_t> merged(n, 0);
+    int merges = 0;
+#pragma omp parallel for schedule(static) reduction(+ : merges)
+    for (std::int64_t i = 0; i < ni; ++i) {
+      const std::uint32_t j = m_partner[i];
+      if (j == k_no_particle || m_claim[j] != static_cast<std::uint32_t>(i)) continue;
+      const std::uint32_t mine = m_claim[i];
+      if (mine != k_no_particle && !(mine == j && static_cast<std::uint32_t>(i) < j)) continue;
+      if (!physics::shallow_merge_into(p, t, i, j)) continue;
+      merged[j] = 1;
+      if (!is_halo(static_cast<std::size_t>(i))) ++merges;
     }
-    if (merges || r.left) compact(gone);
+    // The halo, the merged and the departed go.
+    std::vector<std::uint8_t>& gone = m_leaving;
+    for (std::size_t i = 0; i < n; ++i) gone[i] = gone[i] || merged[i] || is_halo(i);
+    compact(gone);
+    m_halo_rank.clear();
+    m_halo_tag.clear();
     // Split: a particle spread thinner than a_max over the ground, with volume enough for seven births;
     // the children go to the end, in the order of their parents.
     const std::size_t m = m_s.size();
@@ -382,29 +670,27 @@ private:
   }
 
   // --- maps -----------------------------------------------------------------------------------------
-  /// Each particle's volume spread over the valid cells within 2 h of it whose bed lies below its
-  /// surface (so a pond's water stays off its banks), by W normalised to 1: the volume under the map is
-  /// the particles' (to rounding). A particle whose kernel meets no such cell centre keeps its volume in
-  /// its own cell. A gather per cell, so deterministic. speed: the volume-weighted |u| instead.
-  /// Both maps in one pass, once per state of the particles (a step, new water or a restore invalidates them).
   void invalidate() {
     m_maps_fresh = false;
     m_cover_fresh = false;
   }
-  /// Each valid DEM cell whose centre lies within a particle's footprint (the disc of its area V / d
-  /// around it) and whose bed lies below that particle's surface: the nearest such particle (the
-  /// lower index on a tie), else k_no_particle.
+  /// Each valid DEM cell of this rank's rows whose centre lies within a particle's footprint (the disc
+  /// of its area V / d around it) and whose bed lies below that particle's surface: the nearest such
+  /// particle (the first in the canonical order on a tie), else k_no_particle. The particles of the
+  /// halo take part.
   void refresh_cover() {
     if (m_cover_fresh) return;
     const std::size_t cells = static_cast<std::size_t>(m_p.nx) * static_cast<std::size_t>(m_p.ny);
     m_cover_owner.assign(cells, k_no_particle);
     std::vector<float> best(cells, std::numeric_limits<float>::infinity());
     refresh_surfaces();
+    const std::int64_t row0 = static_cast<std::int64_t>(my_first_row()) * m_p.nx, row1 = static_cast<std::int64_t>(my_end_row()) * m_p.nx;
     const physics::ShallowParticlesView p = particles_view();
     const physics::ShallowTerrainView t = terrain_view();
     for (std::size_t i = 0; i < m_s.size(); ++i)
       physics::for_footprint_cells(p, t, m_eta[i], static_cast<std::int64_t>(i), [&](std::int64_t c, float r2) {
-        if (r2 < best[c]) {
+        if (c < row0 || c >= row1) return;
+        if (r2 < best[c] || (r2 == best[c] && comes_first(static_cast<std::uint32_t>(i), m_cover_owner[c]))) {
           best[c] = r2;
           m_cover_owner[c] = static_cast<std::uint32_t>(i);
         }
@@ -412,14 +698,25 @@ private:
     m_cover_fresh = true;
   }
 
+  /// Each particle's volume spread over the valid cells within 2 h of it whose bed lies below its
+  /// surface (so a pond's water stays off its banks), by W normalised to 1: the volume under the map is
+  /// the particles' (to rounding). A particle whose kernel meets no such cell centre keeps its volume in
+  /// its own cell. A gather per cell, so deterministic. speed: the volume-weighted |u| instead.
+  /// Both maps in one pass, once per state of the particles (a step, new water or a restore invalidates
+  /// them); each rank draws its rows, with its halo, and every rank gets the whole maps.
   void refresh_maps() {
     if (m_maps_fresh) return;
     m_depth_map = core::Grid<float>(m_p.nx, m_p.ny, 0.0f);
     m_speed_map = core::Grid<float>(m_p.nx, m_p.ny, 0.0f);
     m_maps_fresh = true;
+    if (m_count_all == 0) return;
+    float splat_top = m_k.splat_h;
+    for (std::size_t i = 0; i < m_s.size(); ++i) splat_top = std::max(splat_top, splat_h(static_cast<std::int64_t>(i)));
+    splat_top = m_comm->max(splat_top);
+    const NeighbourCells cells_now = neighbour_cells_for(m_comm->max(largest_h()), m_k);
+    attach_halo(2.0f * splat_top + cells_now.size);
     const std::size_t n = m_s.size();
-    if (n == 0) return;
-    sort_and_bin();  // the maps follow the particles as they are now
+    sort_and_bin(cells_now);  // the maps follow the particles as they are now
     refresh_surfaces();
     std::vector<float> norm(n, 0.0f);
     const physics::ShallowParticlesView p = particles_view();
@@ -435,15 +732,34 @@ private:
       for (std::uint32_t j = m_start[b]; j < m_start[b + 1]; ++j) bin_reach[b] = std::max(bin_reach[b], 2.0f * splat_h(j));
     for (float r : bin_reach) h_top = std::max(h_top, 0.5f * r);
     const physics::ShallowNeighbours nb = neighbours();
-    const auto cells = static_cast<std::int64_t>(m_depth_map.size());
+    const auto cell0 = static_cast<std::int64_t>(my_first_row()) * m_p.nx, cell1 = static_cast<std::int64_t>(my_end_row()) * m_p.nx;
 #pragma omp parallel for schedule(dynamic, 1024)
-    for (std::int64_t c = 0; c < cells; ++c) {
+    for (std::int64_t c = cell0; c < cell1; ++c) {
       if (!m_valid.data[c]) continue;
       double vol = 0, mom = 0;
       physics::shallow_splat_cell(p, nb, t, m_eta.data(), norm.data(), bin_reach.data(), m_k.splat_h, 2.0f * h_top, c, vol, mom);
       m_speed_map.data[c] = vol > 0 ? static_cast<float>(mom / vol) : 0.0f;
       m_depth_map.data[c] = static_cast<float>(vol / m_k.cell_area);
     }
+    detach_halo();
+    if (ranks() > 1) {
+      gather_rows(m_depth_map);
+      gather_rows(m_speed_map);
+    }
+  }
+  /// Every rank's rows of a map, on every rank.
+  void gather_rows(core::Grid<float>& map) {
+    const auto begin = map.data.begin() + static_cast<std::ptrdiff_t>(my_first_row()) * m_p.nx;
+    const auto end = map.data.begin() + static_cast<std::ptrdiff_t>(my_end_row()) * m_p.nx;
+    const std::vector<float> mine(begin, end);
+    parallel::Writer w;
+    w.put_array(mine);
+    const parallel::Bytes all = m_comm->all_gather(w.take());
+    parallel::Reader rd(all);
+    std::vector<float> rows;
+    while (!rd.done()) rd.get_array_append(rows);
+    if (rows.size() != map.data.size()) throw Error("internal: the ranks' rows of a map do not add up to the DEM");
+    map.data = std::move(rows);
   }
   /// The splat's smoothing length of particle i [m]: its own h, at least the DEM cell's reach.
   [[nodiscard]] float splat_h(std::int64_t i) const { return std::max(m_s.h[i], m_k.splat_h); }
@@ -462,10 +778,16 @@ private:
   ShallowConfig m_config;
   const SolverConstants m_k;
   const physics::ShallowParams m_p;  ///< m_k.params
+  std::shared_ptr<parallel::Comm> m_comm;
+  Strips m_strips;
+  std::vector<int> m_valid_in_row;  ///< valid DEM cells per row (the strips' balance)
 
-  Particles m_s;
+  Particles m_s;  ///< this rank's particles, and while a pass needs it, the halo after them or among them
   std::vector<float> m_area, m_eta, m_ax, m_ay;
+  std::vector<int> m_halo_rank;            ///< per particle: -1 = this rank's, else the rank it is a copy of
+  std::vector<std::uint32_t> m_halo_tag;   ///< per halo particle: its index on that rank
   std::vector<std::uint8_t> m_leaving;
+  std::vector<std::uint32_t> m_partner, m_claim;
   std::vector<std::uint32_t> m_start, m_key, m_order;
   std::vector<unsigned char> m_tmp_bytes;
   core::Grid<float> m_depth_map, m_speed_map;
@@ -473,15 +795,18 @@ private:
   bool m_cover_fresh = false;  ///< m_cover_owner belongs to the particles as they are
   std::vector<std::uint32_t> m_cover_owner;  ///< per DEM cell: the particle whose footprint takes its rain, or k_no_particle
   float m_nb_size = 1;
-  float m_h_top = 1;  ///< the largest h of the last depth pass [m]
+  float m_h_top = 1;  ///< the largest h of the last depth pass [m], over every rank
   std::vector<float> m_cell_h;  ///< the largest h per neighbour cell [m]
   core::Grid<std::uint8_t> m_near_nodata_wall;  ///< cells within reach of a closed nodata cell
   int m_nbx = 1, m_nby = 1;
 
+  // This rank's share, and the totals over every rank (kept by sync_totals).
   VolumeTotal m_held = 0, m_outflow = 0;
+  std::int64_t m_splits = 0, m_merges = 0;
+  VolumeTotal m_held_all = 0, m_outflow_all = 0;
+  std::int64_t m_count_all = 0, m_splits_all = 0, m_merges_all = 0;
   double m_time = 0;
   std::uint64_t m_steps = 0;
-  std::int64_t m_splits = 0, m_merges = 0;
 };
 
 }  // namespace
@@ -509,9 +834,9 @@ double cpu_bytes_per_particle() {
   return 6 * 4 + 8 + 4 * 4 + 8 + 8;
 }
 
-std::unique_ptr<Solver> make_cpu_solver(const terrain::Terrain& terrain, const ShallowConfig& config) {
+std::unique_ptr<Solver> make_cpu_solver(const terrain::Terrain& terrain, const ShallowConfig& config, std::shared_ptr<parallel::Comm> comm) {
   validate(config);
-  return std::make_unique<CpuSolver>(terrain, config);
+  return std::make_unique<CpuSolver>(terrain, config, std::move(comm));
 }
 
 }  // namespace rainflood::shallow

@@ -15,6 +15,10 @@
 #include "sph/solver.hpp"
 #include "terrain/terrain.hpp"
 
+namespace rainflood::parallel {
+class Comm;
+}
+
 namespace rainflood::shallow {
 
 /// Scenario parameters of the engine (units in the names).
@@ -164,6 +168,10 @@ core::Grid<physics::VolumeCount> take_from_cells(SolverState& s, const core::Gri
                                                  const core::Grid<float>& depth, float dx, float dy);
 /// Bytes per particle of the CPU backend (arrays, sort buffers, neighbour grid share).
 double cpu_bytes_per_particle();
-std::unique_ptr<Solver> make_cpu_solver(const terrain::Terrain& terrain, const ShallowConfig& config);
+/// comm: the ranks the domain is split over (nullptr: one rank). With several, every call is collective;
+/// particles() is this rank's, the maps, the counts and the volumes are every rank's, and a saved state
+/// holds every rank's particles (so it restores on any number of ranks).
+std::unique_ptr<Solver> make_cpu_solver(const terrain::Terrain& terrain, const ShallowConfig& config,
+                                        std::shared_ptr<parallel::Comm> comm = nullptr);
 
 }  // namespace rainflood::shallow

@@ -23,3 +23,9 @@ target_link_libraries(shallow_bench PRIVATE rainflood_backends rainflood_warning
 add_executable(shallow_dem_run shallow_dem_run.cpp ${PROJECT_SOURCE_DIR}/tests/validation/esri_ascii.cpp)
 target_include_directories(shallow_dem_run PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(shallow_dem_run PRIVATE rainflood_backends rainflood_warnings)
+
+# The shallow-water engine over MPI ranks: strong and weak scaling and the halo's cost per step
+# (`mpirun -np N parallel_bench`; without MPI it runs one rank).
+add_executable(parallel_bench parallel_bench.cpp ${PROJECT_SOURCE_DIR}/tests/shallow/shallow_scenes.cpp ${PROJECT_SOURCE_DIR}/tests/sph/sph_scenes.cpp)
+target_include_directories(parallel_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR})
+target_link_libraries(parallel_bench PRIVATE rainflood_core rainflood_warnings)

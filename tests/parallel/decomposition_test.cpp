@@ -1,0 +1,197 @@
+// The shallow-water engine over MPI ranks (issue 22): the same scene on this run's ranks and, on rank 0,
+// on one rank alone (a solver with the local communicator); the particles, the maps and the volumes
+// must agree bit for bit. ctest runs it under `mpirun --oversubscribe -np 1, 2 and 4`; every rank runs
+// every test, and only rank 0 compares (a failure on it fails mpirun).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+
+#include "parallel/comm.hpp"
+#include "shallow/shallow_scenes.hpp"
+#include "shallow/shallow_solver.hpp"
+
+namespace rainflood {
+namespace {
+
+using physics::VolumeCount;
+using physics::VolumeTotal;
+using test_support::closed_config;
+using test_support::fill_to_surface;
+using test_support::shaped_terrain;
+
+/// Everything a run ends with, with the particles in the canonical order (y, x, then the rest).
+struct Outcome {
+  shallow::SolverState state;
+  core::Grid<float> depth, speed;
+  VolumeTotal held = 0, outflow = 0;
+  std::int64_t count = 0, splits = 0, merges = 0;
+};
+
+Outcome outcome_of(shallow::Solver& s) {
+  Outcome o;
+  o.state = s.save_state();
+  o.depth = s.depth_map();
+  o.speed = s.speed_map();
+  o.held = s.held();
+  o.outflow = s.outflow();
+  o.count = s.particle_count();
+  o.splits = s.splits();
+  o.merges = s.merges();
+  const shallow::Particles& p = o.state.particles;
+  std::vector<std::size_t> order(p.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return std::tie(p.y[a], p.x[a], p.volume[a], p.u[a], p.v[a], p.h[a], p.d[a]) <
+           std::tie(p.y[b], p.x[b], p.volume[b], p.u[b], p.v[b], p.h[b], p.d[b]);
+  });
+  shallow::Particles sorted;
+  for (std::size_t i : order) {
+    sorted.push(p.x[i], p.y[i], p.volume[i], p.u[i], p.v[i]);
+    sorted.d.back() = p.d[i];
+    sorted.h.back() = p.h[i];
+  }
+  o.state.particles = sorted;
+  return o;
+}
+
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+/// The first particle field or map that differs, or "".
+std::string first_difference(const Outcome& a, const Outcome& b) {
+  const shallow::Particles &p = a.state.particles, &q = b.state.particles;
+  if (a.count != b.count) return "particle count " + std::to_string(a.count) + " vs " + std::to_string(b.count);
+  if (a.held != b.held) return "held volume";
+  if (a.outflow != b.outflow) return "outflow";
+  if (a.splits != b.splits || a.merges != b.merges) return "splits or merges";
+  if (!same_bits(p.x, q.x) || !same_bits(p.y, q.y)) return "positions";
+  if (!same_bits(p.u, q.u) || !same_bits(p.v, q.v)) return "velocities";
+  if (!same_bits(p.d, q.d) || !same_bits(p.h, q.h)) return "depths or smoothing lengths";
+  if (!same_bits(p.volume, q.volume)) return "volumes";
+  if (!same_bits(a.depth.data, b.depth.data)) return "depth map";
+  if (!same_bits(a.speed.data, b.speed.data)) return "speed map";
+  return "";
+}
+
+/// A scene: the terrain, the water at the start, and what happens every step (rain, say).
+struct Scene {
+  terrain::Terrain terrain;
+  shallow::ShallowConfig config;
+  shallow::Particles water;
+  /// Rain as mass before step k, or an empty grid.
+  std::function<core::Grid<VolumeCount>(long)> rain_before;
+};
+
+/// Runs `steps` steps of the scene on `comm`'s ranks, at the stable step (at most max_dt).
+Outcome run_scene(const Scene& sc, const std::shared_ptr<parallel::Comm>& comm, long steps, double max_dt) {
+  auto s = shallow::make_cpu_solver(sc.terrain, sc.config, comm);
+  s->add_particles(sc.water);
+  for (long k = 0; k < steps; ++k) {
+    if (sc.rain_before) {
+      const core::Grid<VolumeCount> rain = sc.rain_before(k);
+      if (!rain.data.empty()) {
+        (void)s->wet_cells();
+        s->add_cell_volume(rain);
+      }
+    }
+    (void)s->step(std::min(max_dt, s->stable_dt()));
+  }
+  return outcome_of(*s);
+}
+
+/// Runs the scene on this run's ranks and, on rank 0, on one rank; rank 0 asserts they are the same.
+void expect_same_on_every_rank_count(const Scene& sc, long steps, double max_dt, Outcome* ranks_out = nullptr) {
+  const std::shared_ptr<parallel::Comm> world = parallel::world();
+  const Outcome many = run_scene(sc, world, steps, max_dt);
+  if (ranks_out) *ranks_out = many;
+  if (world->rank() != 0) return;
+  const Outcome one = run_scene(sc, parallel::local_comm(), steps, max_dt);
+  std::printf("%d rank(s): %lld particles, %lld splits, %lld merges, held %.6f m3, outflow %.6f m3\n", world->size(),
+              static_cast<long long>(many.count), static_cast<long long>(many.splits), static_cast<long long>(many.merges),
+              physics::to_m3(many.held), physics::to_m3(many.outflow));
+  EXPECT_EQ(first_difference(many, one), "") << "on " << world->size() << " ranks against one";
+}
+
+TEST(Decomposition, ADamBreakAlongTheStripsIsTheOneRankRunBitForBit) {
+  // Ritter's dam break (tests/shallow: RitterOnADryBed) turned to run along y, across the strips' edges:
+  // a channel 4 m x 200 m of 0.5 m cells, 1 m of water behind y = 90 m.
+  Scene sc{shaped_terrain(8, 400, 0.5, [](double, double) { return 0.0; }), closed_config(), {}, {}};
+  sc.water = fill_to_surface(sc.terrain, 0.5, [](double, double y) { return y < 90.0 ? 1.0 : 0.0; });
+  Outcome many;
+  expect_same_on_every_rank_count(sc, 200, 1.0, &many);
+  // The front travelled into the strips beyond the dam's: water past y = 100 m.
+  float reach = 0;
+  for (float y : many.state.particles.y) reach = std::max(reach, y);
+  EXPECT_GT(reach, 100.0f);
+}
+
+TEST(Decomposition, RainOnAValleyWithAnOutletIsTheOneRankRunBitForBit) {
+  // A valley 24 m x 48 m of 1 m cells falling 2 % to the south, with a pond at its middle; open edges,
+  // Manning friction, splitting and merging at the 1 m resolution; 1 mm of rain on every cell every
+  // 5 steps, and a point inflow's worth on one cell.
+  auto bed = [](double x, double y) {
+    const double across = 0.05 * std::fabs(x - 12.0), along = 0.02 * (48.0 - y);
+    const double pond = -0.4 * std::exp(-((x - 12) * (x - 12) + (y - 24) * (y - 24)) / 20.0);
+    return along + across + pond;
+  };
+  Scene sc{shaped_terrain(24, 48, 1.0, bed), shallow::ShallowConfig{}, {}, {}};
+  sc.config.edges_open = true;
+  const auto nx = sc.terrain.nx(), ny = sc.terrain.ny();
+  sc.rain_before = [nx, ny](long k) {
+    if (k % 5 != 0) return core::Grid<VolumeCount>{};
+    core::Grid<VolumeCount> g(nx, ny, static_cast<VolumeCount>(1e-3 / physics::k_volume_unit_m3));  // 1 mm on 1 m2
+    g.at(12, 4) += static_cast<VolumeCount>(0.05 / physics::k_volume_unit_m3);
+    return g;
+  };
+  Outcome many;
+  expect_same_on_every_rank_count(sc, 400, 0.5, &many);
+  // The balance on every rank: what came in is held or went out, to the count.
+  const VolumeTotal in = 80 * (static_cast<VolumeTotal>(nx * ny) * static_cast<VolumeTotal>(1e-3 / physics::k_volume_unit_m3) +
+                               static_cast<VolumeTotal>(0.05 / physics::k_volume_unit_m3));
+  EXPECT_EQ(many.held + many.outflow, in);
+  EXPECT_GT(many.outflow, 0u) << "the outlet drained some";
+  EXPECT_GT(many.merges + many.splits, 0) << "the resolution was kept at the strips' edges too";
+}
+
+TEST(Decomposition, AStateSavedOnTheseRanksContinuesOnOneRankBitForBit) {
+  Scene sc{shaped_terrain(8, 400, 0.5, [](double, double) { return 0.0; }), closed_config(), {}, {}};
+  sc.water = fill_to_surface(sc.terrain, 0.5, [](double, double y) { return y < 90.0 ? 1.0 : 0.0; });
+  const std::shared_ptr<parallel::Comm> world = parallel::world();
+  auto s = shallow::make_cpu_solver(sc.terrain, sc.config, world);
+  s->add_particles(sc.water);
+  for (int k = 0; k < 60; ++k) (void)s->step(std::min(1.0, s->stable_dt()));
+  const shallow::SolverState saved = s->save_state();  // every rank's particles
+  for (int k = 0; k < 60; ++k) (void)s->step(std::min(1.0, s->stable_dt()));
+  const Outcome straight = outcome_of(*s);
+  // Restored on these ranks again, and on one rank alone.
+  auto again = shallow::make_cpu_solver(sc.terrain, sc.config, world);
+  again->restore_state(saved);
+  for (int k = 0; k < 60; ++k) (void)again->step(std::min(1.0, again->stable_dt()));
+  EXPECT_EQ(first_difference(outcome_of(*again), straight), "") << "restored on " << world->size() << " ranks";
+  if (world->rank() != 0) return;
+  auto alone = shallow::make_cpu_solver(sc.terrain, sc.config, parallel::local_comm());
+  alone->restore_state(saved);
+  for (int k = 0; k < 60; ++k) (void)alone->step(std::min(1.0, alone->stable_dt()));
+  EXPECT_EQ(first_difference(outcome_of(*alone), straight), "") << "saved on " << world->size() << " ranks, restored on one";
+}
+
+}  // namespace
+}  // namespace rainflood
+
+int main(int argc, char** argv) {
+  rainflood::parallel::mpi_start(&argc, &argv);
+  ::testing::InitGoogleTest(&argc, argv);
+  // Only rank 0 prints the results; the others' failures still fail the run through their exit code.
+  if (rainflood::parallel::world()->rank() != 0) {
+    auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
+    delete listeners.Release(listeners.default_result_printer());
+  }
+  const int rc = RUN_ALL_TESTS();
+  rainflood::parallel::mpi_stop();
+  return rc;
+}
