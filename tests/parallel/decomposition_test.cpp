@@ -87,11 +87,12 @@ struct Scene {
   std::function<core::Grid<VolumeCount>(long)> rain_before;
 };
 
-/// Runs `steps` steps of the scene on `comm`'s ranks, at the stable step (at most max_dt).
-Outcome run_scene(const Scene& sc, const std::shared_ptr<parallel::Comm>& comm, long steps, double max_dt) {
+/// Runs `steps` steps of the scene on `comm`'s ranks, at the stable step (at most max_dt), or until
+/// t_end [s].
+Outcome run_scene(const Scene& sc, const std::shared_ptr<parallel::Comm>& comm, long steps, double max_dt, double t_end) {
   auto s = shallow::make_cpu_solver(sc.terrain, sc.config, comm);
   s->add_particles(sc.water);
-  for (long k = 0; k < steps; ++k) {
+  for (long k = 0; k < steps && s->time() < t_end - 1e-9; ++k) {
     if (sc.rain_before) {
       const core::Grid<VolumeCount> rain = sc.rain_before(k);
       if (!rain.data.empty()) {
@@ -99,18 +100,18 @@ Outcome run_scene(const Scene& sc, const std::shared_ptr<parallel::Comm>& comm, 
         s->add_cell_volume(rain);
       }
     }
-    (void)s->step(std::min(max_dt, s->stable_dt()));
+    (void)s->step(std::min({max_dt, s->stable_dt(), t_end - s->time()}));
   }
   return outcome_of(*s);
 }
 
 /// Runs the scene on this run's ranks and, on rank 0, on one rank; rank 0 asserts they are the same.
-void expect_same_on_every_rank_count(const Scene& sc, long steps, double max_dt, Outcome* ranks_out = nullptr) {
+void expect_same_on_every_rank_count(const Scene& sc, long steps, double max_dt, double t_end, Outcome* ranks_out = nullptr) {
   const std::shared_ptr<parallel::Comm> world = parallel::world();
-  const Outcome many = run_scene(sc, world, steps, max_dt);
+  const Outcome many = run_scene(sc, world, steps, max_dt, t_end);
   if (ranks_out) *ranks_out = many;
   if (world->rank() != 0) return;
-  const Outcome one = run_scene(sc, parallel::local_comm(), steps, max_dt);
+  const Outcome one = run_scene(sc, parallel::local_comm(), steps, max_dt, t_end);
   std::printf("%d rank(s): %lld particles, %lld splits, %lld merges, held %.6f m3, outflow %.6f m3\n", world->size(),
               static_cast<long long>(many.count), static_cast<long long>(many.splits), static_cast<long long>(many.merges),
               physics::to_m3(many.held), physics::to_m3(many.outflow));
@@ -119,15 +120,31 @@ void expect_same_on_every_rank_count(const Scene& sc, long steps, double max_dt,
 
 TEST(Decomposition, ADamBreakAlongTheStripsIsTheOneRankRunBitForBit) {
   // Ritter's dam break (tests/shallow: RitterOnADryBed) turned to run along y, across the strips' edges:
-  // a channel 4 m x 200 m of 0.5 m cells, 1 m of water behind y = 90 m.
+  // a channel 4 m x 200 m of 0.5 m cells, 1 m of water behind y = 90 m, for 8 s.
+  const double h0 = 1.0, dam = 90.0, t_end = 8.0, g = 9.81;
   Scene sc{shaped_terrain(8, 400, 0.5, [](double, double) { return 0.0; }), closed_config(), {}, {}};
-  sc.water = fill_to_surface(sc.terrain, 0.5, [](double, double y) { return y < 90.0 ? 1.0 : 0.0; });
+  sc.water = fill_to_surface(sc.terrain, 0.5, [&](double, double y) { return y < dam ? h0 : 0.0; });
   Outcome many;
-  expect_same_on_every_rank_count(sc, 200, 1.0, &many);
-  // The front travelled into the strips beyond the dam's: water past y = 100 m.
-  float reach = 0;
-  for (float y : many.state.particles.y) reach = std::max(reach, y);
-  EXPECT_GT(reach, 100.0f);
+  expect_same_on_every_rank_count(sc, 100000, 1.0, t_end, &many);
+  // The front against Ritter's, as on one rank: where the mean depth across the channel falls to 5 mm
+  // (Ritter: 2 sqrt(g h0) t less sqrt(9 g 0.005) t); the profile behind it within 5 % (L1). Along y the
+  // front lags Ritter's by 3.8 m on one rank too, where along x (RitterOnADryBed) it lags by 1.3 m (the
+  // split's hexagon points along x, so its children advance a front along y less): within 4 m.
+  const double c0 = std::sqrt(g * h0), thin = 0.005;
+  double front = dam, err = 0, norm = 0;
+  for (int iy = 0; iy < many.depth.ny; ++iy) {
+    double d = 0;
+    for (int ix = 0; ix < many.depth.nx; ++ix) d += static_cast<double>(many.depth.at(ix, iy)) / many.depth.nx;
+    const double xi = ((iy + 0.5) * 0.5 - dam) / t_end;
+    const double exact = xi >= 2 * c0 ? 0.0 : (xi > -c0 ? std::pow(2 * c0 - xi, 2) / (9 * g) : h0);
+    if (exact > thin) err += std::fabs(d - exact), norm += exact;
+    if (d > thin) front = std::max(front, (iy + 1) * 0.5);
+  }
+  const double exact_front = dam + (2 * c0 - std::sqrt(9 * g * thin)) * t_end;
+  if (parallel::world()->rank() == 0)
+    std::printf("Ritter along the strips: front %.2f m (Ritter %.2f m), L1 %.3f\n", front, exact_front, err / norm);
+  EXPECT_LT(std::fabs(front - exact_front), 4.0);
+  EXPECT_LT(err / norm, 0.05);
 }
 
 TEST(Decomposition, RainOnAValleyWithAnOutletIsTheOneRankRunBitForBit) {
@@ -149,7 +166,7 @@ TEST(Decomposition, RainOnAValleyWithAnOutletIsTheOneRankRunBitForBit) {
     return g;
   };
   Outcome many;
-  expect_same_on_every_rank_count(sc, 400, 0.5, &many);
+  expect_same_on_every_rank_count(sc, 400, 0.5, 1e30, &many);
   // The balance on every rank: what came in is held or went out, to the count.
   const VolumeTotal in = 80 * (static_cast<VolumeTotal>(nx * ny) * static_cast<VolumeTotal>(1e-3 / physics::k_volume_unit_m3) +
                                static_cast<VolumeTotal>(0.05 / physics::k_volume_unit_m3));
