@@ -483,6 +483,21 @@ RAINFLOOD_HD inline void split_direction(int k, float& c, float& s) {
   }
 }
 
+/// The direction of the split's child k of particle i: the hexagon turned so that child 0 points along
+/// the particle's velocity (along +x when it is at rest), so that a front spreads its children ahead of
+/// it in whatever direction it runs (a fixed hexagon advanced fronts along x further than along y).
+RAINFLOOD_HD inline void split_child_direction(const ShallowParticlesView& p, std::int64_t i, int k, float& c, float& s) {
+  split_direction(k, c, s);
+  const float u = p.u[i], v = p.v[i];
+  const float speed2 = u * u + v * v;
+  if (!(speed2 > 1e-12f)) return;
+  const float inv = 1.0f / sqrtf(speed2);
+  const float cu = u * inv, su = v * inv;
+  const float rc = c * cu - s * su, rs = c * su + s * cu;
+  c = rc;
+  s = rs;
+}
+
 /// Whether particle i splits: spread over more than a_max [m^2], holding at least min_volume counts,
 /// with the six children's places (a hexagon of radius k_split_radius h) in free cells.
 RAINFLOOD_HD inline bool shallow_wants_split(const ShallowParticlesView& p, const ShallowTerrainView& t, float a_max, VolumeCount min_volume,
@@ -491,7 +506,7 @@ RAINFLOOD_HD inline bool shallow_wants_split(const ShallowParticlesView& p, cons
   const float radius = k_split_radius * p.h[i];
   for (int k = 0; k < 6; ++k) {
     float c = 0, s = 0;
-    split_direction(k, c, s);
+    split_child_direction(p, i, k, c, s);
     if (!t.is_free(p.x[i] + radius * c, p.y[i] + radius * s)) return false;
   }
   return true;
@@ -508,7 +523,7 @@ RAINFLOOD_HD inline void shallow_split(const ShallowParticlesView& p, std::int64
   const float area = p.area[i] / 7.0f;
   for (int k = 0; k < 6; ++k) {
     float c = 0, s = 0;
-    split_direction(k, c, s);
+    split_child_direction(p, i, k, c, s);
     const std::int64_t o = first + k;
     p.x[o] = p.x[i] + radius * c;
     p.y[o] = p.y[i] + radius * s;

@@ -127,9 +127,9 @@ TEST(Decomposition, ADamBreakAlongTheStripsIsTheOneRankRunBitForBit) {
   Outcome many;
   expect_same_on_every_rank_count(sc, 100000, 1.0, t_end, &many);
   // The front against Ritter's, as on one rank: where the mean depth across the channel falls to 5 mm
-  // (Ritter: 2 sqrt(g h0) t less sqrt(9 g 0.005) t); the profile behind it within 5 % (L1). Along y the
-  // front lags Ritter's by 3.8 m on one rank too, where along x (RitterOnADryBed) it lags by 1.3 m (the
-  // split's hexagon points along x, so its children advance a front along y less): within 4 m.
+  // (Ritter: 2 sqrt(g h0) t less sqrt(9 g 0.005) t), within 2 h as along x (RitterOnADryBed); the
+  // profile behind it within 5 % (L1). Before the split's hexagon turned with the velocity, a front
+  // along y lagged by 3.8 m (along x by 1.3 m).
   const double c0 = std::sqrt(g * h0), thin = 0.005;
   double front = dam, err = 0, norm = 0;
   for (int iy = 0; iy < many.depth.ny; ++iy) {
@@ -143,7 +143,7 @@ TEST(Decomposition, ADamBreakAlongTheStripsIsTheOneRankRunBitForBit) {
   const double exact_front = dam + (2 * c0 - std::sqrt(9 * g * thin)) * t_end;
   if (parallel::world()->rank() == 0)
     std::printf("Ritter along the strips: front %.2f m (Ritter %.2f m), L1 %.3f\n", front, exact_front, err / norm);
-  EXPECT_LT(std::fabs(front - exact_front), 4.0);
+  EXPECT_LT(std::fabs(front - exact_front), 2 * 1.3 * 0.5);
   EXPECT_LT(err / norm, 0.05);
 }
 

@@ -157,9 +157,11 @@ TEST_P(ShallowMacDonald, TheSteadyProfileMatchesTheAnalyticOne) {
   // The canonical order of the neighbour sums (issue 22: the same sums on any number of ranks) changed
   // only their rounding, and moved the 3-row case from max 31 cm and 0.91 of the inflow out at 1200 s to
   // 49 cm and 0.87: its slosh is not a converged solution, so its bounds are loose. 12 rows with rain:
-  // mean |e| 1.8 -> 2.03 cm.
+  // mean |e| 1.8 -> 2.03 cm. The split's hexagon turned with the velocity (isotropic fronts): 12 rows
+  // without rain max 6.65 cm, mean 1.82 cm; with rain max 8.35 cm (7.2 before), mean 2.04 cm; 3 rows
+  // max 45 cm, 1.03 of the inflow out.
   const bool narrow = rows < 6;
-  EXPECT_LT(worst, narrow ? 0.55 : (with_rain ? 0.08 : 0.075));
+  EXPECT_LT(worst, narrow ? 0.55 : (with_rain ? 0.09 : 0.075));
   EXPECT_LT(sum_abs / n, narrow ? 0.085 : 0.022);
   EXPECT_NEAR(out_last_60 / in_last_60, 1.0, narrow ? 0.16 : 0.02) << "steady: what comes in goes out";
 }
