@@ -23,8 +23,11 @@ std::string version_text() {
   const auto gpu = rainflood::backends::gpu_status();
   std::string backends;
   for (const auto& b : rainflood::core::compiled_backends()) backends += (backends.empty() ? "" : ", ") + b;
-  return fmt::format("{}\nbackends: {}\ngpu: {}", rainflood::core::version_line(), backends,
-                     gpu.device_present ? gpu.device_name : "none (" + gpu.detail + ")");
+  const std::string ranks = rainflood::parallel::mpi_built()
+                                ? rainflood::parallel::mpi_library() + " (mpirun -np N rainflood run: docs/parallel.md)"
+                                : "one (built without MPI)";
+  return fmt::format("{}\nbackends: {}\ngpu: {}\nranks: {}", rainflood::core::version_line(), backends,
+                     gpu.device_present ? gpu.device_name : "none (" + gpu.detail + ")", ranks);
 }
 
 void add_dem_options(CLI::App* cmd, rainflood::app::DemArgs& dem) {

@@ -60,6 +60,7 @@ int launcher_ranks() {
 
 #if !RAINFLOOD_HAS_MPI
 bool mpi_built() { return false; }
+std::string mpi_library() { return ""; }
 bool mpi_start(int*, char***) { return false; }
 void mpi_stop() {}
 std::shared_ptr<Comm> world() {

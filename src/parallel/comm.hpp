@@ -54,6 +54,8 @@ bool mpi_start(int* argc, char*** argv);
 void mpi_stop();
 /// True when the build has MPI.
 bool mpi_built();
+/// The MPI library's name and version ("Open MPI v4.1.4"), or "" without MPI.
+std::string mpi_library();
 /// The number of ranks the launcher asked for, read from its environment (OMPI_COMM_WORLD_SIZE,
 /// PMI_SIZE, SLURM_NTASKS), or 1: so that a build without MPI can say it runs one rank of several.
 int launcher_ranks();

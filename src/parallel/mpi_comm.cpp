@@ -108,6 +108,14 @@ private:
 
 bool mpi_built() { return true; }
 
+std::string mpi_library() {
+  char text[MPI_MAX_LIBRARY_VERSION_STRING];
+  int len = 0;
+  MPI_Get_library_version(text, &len);  // allowed before MPI_Init
+  const std::string all(text, static_cast<std::size_t>(len));
+  return all.substr(0, all.find(','));
+}
+
 bool mpi_start(int* argc, char*** argv) {
   if (g_started) return true;
   if (launcher_ranks() <= 1 && !std::getenv("OMPI_COMM_WORLD_RANK") && !std::getenv("PMI_RANK") && !std::getenv("PMIX_RANK")) return false;

@@ -24,6 +24,7 @@ TEST(Cli, VersionNamesCommitAndBackends) {
   EXPECT_NE(r.output.find("rainflood 0.1.0 (commit "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("backends: cpu-openmp"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("gpu: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("ranks: "), std::string::npos) << r.output;
 }
 
 TEST(Cli, InfoOnEveryRealDem) {
