@@ -5,7 +5,6 @@
 #include <fmt/format.h>
 
 #include <cstdio>
-#include <cstdlib>
 #include <iostream>
 
 #include <unistd.h>
@@ -71,9 +70,7 @@ int main(int argc, char** argv) {
   parallel::mpi_start(&argc, &argv);
   const int launched = parallel::launcher_ranks();
   if (!parallel::mpi_built() && launched > 1) {
-    const char* rank = std::getenv("OMPI_COMM_WORLD_RANK");
-    if (!rank) rank = std::getenv("PMI_RANK");
-    if (rank && std::atoi(rank) > 0) return 0;  // the one rank is launcher rank 0
+    if (parallel::launcher_rank() > 0) return 0;  // the one rank is launcher rank 0
     std::cerr << "rainflood: this build has no MPI (configure with RAINFLOOD_WITH_MPI=ON): running on one rank, not the " << launched
               << " the launcher asked for\n";
   }

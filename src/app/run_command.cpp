@@ -416,6 +416,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   const bool interrupted = stopping;
   if (interrupted) checkpoint(wall_before + progress.wall_seconds());
   else if (slices == 0 || run.time() > last_slice + 1e-9) write_output(run.time(), current_state());
+  if (!writer) return interrupted ? 130 : 0;  // the rest reads no other rank and writes files
 
   const core::Grid<float> infiltration = run.infiltration_on_dem();
   // The maps, as COGs on the input's own grid, each with a QGIS style beside it (QGIS loads "<name>.qml" with "<name>.tif").
@@ -436,7 +437,6 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
       {"final_depth.tif", &maps.final_depth, "water depth at the end of the run", "m", ProductStyle::Depth},
       {"infiltration.tif", &infiltration, "cumulative infiltration into the soil at the end of the run", "m", ProductStyle::Depth}};
   const core::Grid<float> final_on_input = to_input(maps.final_depth);  // also summary.json's on_input_grid
-  if (!writer) return interrupted ? 130 : 0;
   for (const auto& c : cogs) {
     const core::Grid<float> on_input = c.grid == &maps.final_depth ? final_on_input : to_input(*c.grid);
     gis::write_geotiff(out / c.file, on_input, dem.info.grid, {-9999.0, c.what, c.unit, history});

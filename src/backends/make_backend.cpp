@@ -1,7 +1,7 @@
-#include "parallel/comm.hpp"
 #include "backends/backend.hpp"
 
 #include "core/error.hpp"
+#include "parallel/comm.hpp"
 #if RAINFLOOD_HAS_CUDA
 #include "kernels/cuda_backend.hpp"
 #endif

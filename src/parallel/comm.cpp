@@ -58,6 +58,12 @@ int launcher_ranks() {
   return 1;
 }
 
+int launcher_rank() {
+  for (const char* name : {"OMPI_COMM_WORLD_RANK", "PMI_RANK", "PMIX_RANK"})
+    if (const char* v = std::getenv(name)) return std::atoi(v);
+  return -1;
+}
+
 #if !RAINFLOOD_HAS_MPI
 bool mpi_built() { return false; }
 std::string mpi_library() { return ""; }

@@ -59,6 +59,9 @@ std::string mpi_library();
 /// The number of ranks the launcher asked for, read from its environment (OMPI_COMM_WORLD_SIZE,
 /// PMI_SIZE, SLURM_NTASKS), or 1: so that a build without MPI can say it runs one rank of several.
 int launcher_ranks();
+/// This process's rank as the launcher numbered it (OMPI_COMM_WORLD_RANK, PMI_RANK, PMIX_RANK), or -1
+/// when no launcher started it.
+int launcher_rank();
 
 /// Appends and reads plain values and arrays (the halo and migration messages, gathered states).
 class Writer {

@@ -118,7 +118,7 @@ std::string mpi_library() {
 
 bool mpi_start(int* argc, char*** argv) {
   if (g_started) return true;
-  if (launcher_ranks() <= 1 && !std::getenv("OMPI_COMM_WORLD_RANK") && !std::getenv("PMI_RANK") && !std::getenv("PMIX_RANK")) return false;
+  if (launcher_ranks() <= 1 && launcher_rank() < 0) return false;
   int provided = 0;
   if (MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS) return false;
   g_started = true;

@@ -396,12 +396,17 @@ RAINFLOOD_HD inline bool shallow_splat_target(const ShallowTerrainView& t, float
   return t.valid[c] && t.bed[c] < eta_j;
 }
 
+/// The radius [m] of particle i's footprint: the disc of its area V / d (0 for a particle without depth).
+RAINFLOOD_HD inline float shallow_footprint_radius(const ShallowParticlesView& p, std::int64_t i) {
+  const float area = p.d[i] > 0 ? p.volume_m3(i) / p.d[i] : 0.0f;
+  return sqrtf(area / 3.14159265f);
+}
+
 /// Calls f(c, r2) for every DEM cell c under particle i's footprint: the disc of its area V / d around
 /// it, where the bed lies below its surface eta_i; r2 [m^2] is the squared distance to the cell's centre.
 template <class F>
 RAINFLOOD_HD inline void for_footprint_cells(const ShallowParticlesView& p, const ShallowTerrainView& t, float eta_i, std::int64_t i, const F& f) {
-  const float area = p.d[i] > 0 ? p.volume_m3(i) / p.d[i] : 0.0f;
-  const float r = sqrtf(area / 3.14159265f);
+  const float r = shallow_footprint_radius(p, i);
   const float xi = p.x[i], yi = p.y[i];
   t.for_cells_near(xi, yi, r, [&](int ix, int iy, float xc, float yc) {
     if (!shallow_splat_target(t, eta_i, ix, iy)) return;

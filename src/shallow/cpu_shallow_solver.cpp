@@ -60,10 +60,7 @@ public:
     invalidate();
     const Particles in = prepared_particles(b, m_k);
     for (std::size_t k = 0; k < in.size(); ++k) {
-      if (!owns(in.y[k])) continue;  // every rank is given the same list: each keeps its own
-      m_s.push(in.x[k], in.y[k], in.volume[k], in.u[k], in.v[k]);
-      m_s.d.back() = in.d[k];
-      m_s.h.back() = in.h[k];
+      if (owns(in.y[k])) m_s.push_copy(in, k);  // every rank is given the same list: each keeps its own
     }
     m_ax.resize(m_s.size(), 0.0f);
     m_ay.resize(m_s.size(), 0.0f);
@@ -257,10 +254,7 @@ public:
     m_ay.clear();
     for (std::size_t i = 0; i < s.particles.size(); ++i) {
       if (!owns(s.particles.y[i])) continue;
-      const Particles& q = s.particles;
-      m_s.push(q.x[i], q.y[i], q.volume[i], q.u[i], q.v[i]);
-      m_s.d.back() = q.d[i];
-      m_s.h.back() = q.h[i];
+      m_s.push_copy(s.particles, i);
       m_ax.push_back(i < s.ax.size() ? s.ax[i] : 0.0f);
       m_ay.push_back(i < s.ay.size() ? s.ay[i] : 0.0f);
     }
@@ -323,8 +317,8 @@ private:
   [[nodiscard]] float cover_halo_width() {
     if (ranks() == 1) return 0;
     float r = 0;
-    for (std::size_t i = 0; i < m_s.size(); ++i)
-      if (m_s.d[i] > 0) r = std::max(r, std::sqrt(static_cast<float>(m_s.volume[i]) * physics::k_volume_unit_f / m_s.d[i] / 3.14159265f));
+    const physics::ShallowParticlesView p = particles_view();
+    for (std::int64_t i = 0; i < p.n; ++i) r = std::max(r, physics::shallow_footprint_radius(p, i));
     return m_comm->max(r) + m_p.cell_dx + m_p.cell_dy;
   }
 
@@ -344,9 +338,7 @@ private:
     Particles s;
     std::vector<float> ax, ay;
     for (std::uint32_t i : pick) {
-      s.push(m_s.x[i], m_s.y[i], m_s.volume[i], m_s.u[i], m_s.v[i]);
-      s.d.back() = m_s.d[i];
-      s.h.back() = m_s.h[i];
+      s.push_copy(m_s, i);
       ax.push_back(m_ax[i]);
       ay.push_back(m_ay[i]);
     }
@@ -710,10 +702,9 @@ private:
     m_speed_map = core::Grid<float>(m_p.nx, m_p.ny, 0.0f);
     m_maps_fresh = true;
     if (m_count_all == 0) return;
-    float splat_top = m_k.splat_h;
-    for (std::size_t i = 0; i < m_s.size(); ++i) splat_top = std::max(splat_top, splat_h(static_cast<std::int64_t>(i)));
-    splat_top = m_comm->max(splat_top);
-    const NeighbourCells cells_now = neighbour_cells_for(m_comm->max(largest_h()), m_k);
+    const float h_all = m_comm->max(largest_h());
+    const float splat_top = std::max(h_all, m_k.splat_h);  // the largest splat_h over every rank
+    const NeighbourCells cells_now = neighbour_cells_for(h_all, m_k);
     attach_halo(2.0f * splat_top + cells_now.size);
     const std::size_t n = m_s.size();
     sort_and_bin(cells_now);  // the maps follow the particles as they are now
@@ -819,6 +810,12 @@ void Particles::push(float px, float py, VolumeCount vol, float pu, float pv) {
   d.push_back(0.0f);
   h.push_back(0.0f);
   volume.push_back(vol);
+}
+
+void Particles::push_copy(const Particles& from, std::size_t i) {
+  push(from.x[i], from.y[i], from.volume[i], from.u[i], from.v[i]);
+  d.back() = from.d[i];
+  h.back() = from.h[i];
 }
 
 void Particles::clear() { *this = Particles{}; }

@@ -46,6 +46,8 @@ struct Particles {
   std::vector<physics::VolumeCount> volume;  ///< [counts of 1e-12 m^3]
   [[nodiscard]] std::size_t size() const { return x.size(); }
   void push(float px, float py, physics::VolumeCount vol, float pu = 0, float pv = 0);
+  /// Appends particle i of `from`, every field.
+  void push_copy(const Particles& from, std::size_t i);
   void clear();
   [[nodiscard]] physics::VolumeTotal total_volume() const;
 };

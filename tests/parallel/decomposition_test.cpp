@@ -48,11 +48,7 @@ Outcome outcome_of(shallow::Solver& s) {
            std::tie(p.y[b], p.x[b], p.volume[b], p.u[b], p.v[b], p.h[b], p.d[b]);
   });
   shallow::Particles sorted;
-  for (std::size_t i : order) {
-    sorted.push(p.x[i], p.y[i], p.volume[i], p.u[i], p.v[i]);
-    sorted.d.back() = p.d[i];
-    sorted.h.back() = p.h[i];
-  }
+  for (std::size_t i : order) sorted.push_copy(p, i);
   o.state.particles = sorted;
   return o;
 }
