@@ -137,6 +137,14 @@ public:
     return out;
   }
 
+  void write_matrix(const rain::PrecipitationMatrix& matrix) override {
+    if (matrix.volume.size() != m_volume.size() || matrix.hits.size() != m_hits.size())
+      throw Error("cuda rain: write_matrix: the matrix is not on this run's grid");
+    m_hits.upload(matrix.hits.data, m_stream);
+    m_volume.upload(matrix.volume.data, m_stream);
+    RAINFLOOD_CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  }
+
   core::Grid<std::uint32_t> drain_particles(VolumeCount particle_volume) override {
     (void)drain_particles_on_device(particle_volume);
     core::Grid<std::uint32_t> out(m_nx, m_ny);

@@ -13,6 +13,7 @@ add_library(rainflood_core STATIC
   rain/rain_setup.cpp
   rain/rain_model.cpp
   rain/cpu_rain_model.cpp
+  rain/rain_over_ranks.cpp
   sph/sph_config.cpp
   sph/neighbour_grid.cpp
   sph/cpu_solver.cpp

@@ -214,7 +214,8 @@ void set_up_shallow(RunSetup& setup, backends::Backend backend, std::unique_ptr<
   setup.notes.push_back(fmt::format("up to {:.3g} particles (every cell wet at {:.3g} m): about {}", need.particles, need.resolution_m,
                                     human_bytes(need.bytes)));
   auto solver = backends::make_shallow_solver(backend, terrain, c, setup.flow_backend);
-  setup.engine = pipeline::make_shallow_engine(terrain, std::move(rain_model), std::move(solver), inflows_of(sc, terrain));
+  setup.engine = pipeline::make_shallow_engine(terrain, std::move(rain_model), std::move(solver), inflows_of(sc, terrain),
+                                               parallel::world());
 }
 
 }  // namespace
@@ -258,6 +259,8 @@ RunSetup set_up_run(const RunArgs& args) {
   std::string& rain_backend = setup.rain_backend;
   rain::RainSetup rain_setup = rain::make_rain_setup(terrain, rc, area);
   const double rain_area_m2 = rain_setup.rain_area_m2();
+  // Over ranks each rank steps its share of the drops (the shallow engine merges their hits).
+  if (ranks > 1) rain_setup = rain::share_of_drops(rain_setup, parallel::world()->rank(), ranks);
   auto rain_model = backends::make_rain_model(backend, std::move(rain_setup), std::move(storm), terrain::dry_surface(terrain),
                                               static_cast<float>(terrain.dx), static_cast<float>(terrain.dy), rain_backend);
   const double budget = sc.memory_limit_gib > 0 ? sc.memory_limit_gib * 1073741824.0
@@ -385,8 +388,12 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   install_stop_handlers();
   const double end = sc.end_hours * 3600.0;
   Progress progress(end);
+  // Over ranks the balance is collective, and the progress line comes on each rank's own wall-clock
+  // schedule: it shows the balance of the last step that sampled the maps, taken by all ranks together.
+  const bool ranked = world->size() > 1;
+  pipeline::WaterBalance shown;
   auto counts = [&]() {
-    const pipeline::WaterBalance b = run.balance();
+    const pipeline::WaterBalance b = ranked ? shown : run.balance();
     return fmt::format("{} particles | water {:.4g} m3 | balance error {:.2g} m3", run.particle_count(),
                        physics::to_m3(b.held), b.error_m3());
   };
@@ -399,6 +406,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
     const bool output_due = run.time() >= next_output - 1e-9;
     if (step.sph_substeps > 0 || output_due) {
       const products::WaterState state = current_state();  // once per step, for the maps and the output
+      if (ranked) shown = run.balance();
       if (step.sph_substeps > 0) {
         maps.sample(state, run.time(), run.time() - last_sample);
         last_sample = run.time();
@@ -416,6 +424,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   const bool interrupted = stopping;
   if (interrupted) checkpoint(wall_before + progress.wall_seconds());
   else if (slices == 0 || run.time() > last_slice + 1e-9) write_output(run.time(), current_state());
+  const pipeline::WaterBalance b = run.balance();  // collective over ranks
   if (!writer) return interrupted ? 130 : 0;  // the rest reads no other rank and writes files
 
   const core::Grid<float> infiltration = run.infiltration_on_dem();
@@ -443,7 +452,6 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
     write_product_style(out / c.file, on_input, c.style, c.unit);
   }
 
-  const pipeline::WaterBalance b = run.balance();
   const double wet_area = products::wet_area(terrain, maps.final_depth, sc.arrival_threshold_m);
   // The same on final_depth.tif's own cells (a geographic DEM's: their area on its ellipsoid), as a
   // GIS user measures it; it differs from the simulation grid's where the DEM was warped.

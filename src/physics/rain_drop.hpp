@@ -66,6 +66,7 @@ struct RainStepParams {
   float velocity_jitter;   ///< horizontal velocity perturbation, uniform in +-this [m/s]
   std::uint32_t seed_lo, seed_hi;
   std::uint32_t step;      ///< counter for Philox: the step in which a rebirth happens (0: initial fill)
+  std::int64_t first_drop; ///< the run's index of drop 0 here (a rank's share of the drops; 0 on one rank)
   // Volume gathered per drop per step.
   VolumeCount uniform_gain;     ///< same for every site (uniform storm), counts
   const double* site_gain_rate; ///< per site [counts/s] for a gridded storm, or nullptr
@@ -78,7 +79,8 @@ enum class DropFate : int { Flying = 0, Hit = 1, Left = 2 };
 /// Births drop i at its site (also the initial fill, with step == 0 and a random height in the column).
 RAINFLOOD_HD inline void respawn_drop(const DropView& d, std::int64_t i, const RainStepParams& p, float fill_low_z) {
   const std::uint32_t s = d.site[i];
-  const Philox4 r = philox4x32(Philox4{{static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(i >> 32), p.step, 0x5241494Eu}},
+  const std::int64_t g = p.first_drop + i;  // the drop's number in the whole run: the same path on any rank
+  const Philox4 r = philox4x32(Philox4{{static_cast<std::uint32_t>(g), static_cast<std::uint32_t>(g >> 32), p.step, 0x5241494Eu}},
                                p.seed_lo, p.seed_hi);
   const int sx = static_cast<int>(s % static_cast<std::uint32_t>(p.site_nx));
   const int sy = static_cast<int>(s / static_cast<std::uint32_t>(p.site_nx));

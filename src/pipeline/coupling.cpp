@@ -189,8 +189,9 @@ WaterBalance Coupling::sph_side_balance() const {
   return b;
 }
 
-void add_rain_terms(WaterBalance& b, rain::RainModel& rain) {
-  const rain::RainTotals t = rain.totals();
+void add_rain_terms(WaterBalance& b, rain::RainModel& rain) { add_rain_terms(b, rain.totals()); }
+
+void add_rain_terms(WaterBalance& b, const rain::RainTotals& t) {
   b.rain_delivered = t.delivered;
   b.rain_in_flight = t.in_flight;
   b.rain_outside = t.outside;

@@ -36,6 +36,7 @@ struct WaterBalance {
 
 /// Fills the rain's terms of a balance (delivered, in flight, outside, waiting in the matrix) from its totals.
 void add_rain_terms(WaterBalance& b, rain::RainModel& rain);
+void add_rain_terms(WaterBalance& b, const rain::RainTotals& totals);
 
 /// Wall time of one coupled step's stages [s] (paper Table I's columns). The rain's collision test is
 /// part of its step (one kernel), so rain and collision are one figure.

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/grid.hpp"
+#include "parallel/comm.hpp"
 #include "pipeline/coupling.hpp"
 #include "rain/rain_model.hpp"
 #include "shallow/shallow_solver.hpp"
@@ -90,7 +91,11 @@ std::unique_ptr<FlowEngine> make_sph3d_engine(std::unique_ptr<Coupling> coupling
                                               const terrain::Terrain& terrain);
 
 /// The shallow-water engine: rain (any backend), the shallow-water solver, point and line inflows as mass.
+/// @param ranks the ranks of a run split over MPI (the solver's): needed, with two or more, when the
+///   rain steps a share of the drops (rain::share_of_drops); then balance(), save_state() and
+///   restore_state() are collective
 std::unique_ptr<FlowEngine> make_shallow_engine(const terrain::Terrain& terrain, std::unique_ptr<rain::RainModel> rain,
-                                                std::unique_ptr<shallow::Solver> solver, std::vector<sph::InflowSource> inflows);
+                                                std::unique_ptr<shallow::Solver> solver, std::vector<sph::InflowSource> inflows,
+                                                std::shared_ptr<parallel::Comm> ranks = nullptr);
 
 }  // namespace rainflood::pipeline

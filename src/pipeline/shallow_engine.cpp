@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "pipeline/flow_engine.hpp"
+#include "rain/rain_over_ranks.hpp"
 
 namespace rainflood::pipeline {
 
@@ -40,8 +41,13 @@ std::vector<std::size_t> source_cells(const sph::InflowSource& s, const terrain:
 class ShallowEngine final : public FlowEngine {
 public:
   ShallowEngine(const terrain::Terrain& terrain, std::unique_ptr<rain::RainModel> rain, std::unique_ptr<shallow::Solver> solver,
-                std::vector<sph::InflowSource> inflows)
+                std::vector<sph::InflowSource> inflows, std::shared_ptr<parallel::Comm> ranks)
       : m_terrain(terrain), m_rain(std::move(rain)), m_solver(std::move(solver)), m_inflows(std::move(inflows)) {
+    if (m_rain->setup().split()) {
+      if (!ranks || ranks->size() < 2)
+        throw Error("shallow engine: the rain steps a share of the drops, and no ranks were given to merge the shares");
+      m_rain_ranks = std::make_unique<rain::RainOverRanks>(std::move(ranks));
+    }
     for (const auto& s : m_inflows) m_inflow_cells.push_back(source_cells(s, terrain));
     m_inflow_booked.assign(m_inflows.size(), 0);
     m_surface = terrain::dry_surface(terrain);
@@ -96,7 +102,7 @@ public:
 
   [[nodiscard]] WaterBalance balance() override {
     WaterBalance b = balance_without_flight();
-    add_rain_terms(b, *m_rain);
+    add_rain_terms(b, m_rain_ranks ? m_rain_ranks->totals(*m_rain) : m_rain->totals());
     return b;
   }
 
@@ -116,7 +122,7 @@ public:
   [[nodiscard]] EngineState save_state() override {
     EngineState s;
     s.engine = name();
-    s.rain = m_rain->save_state();
+    s.rain = m_rain_ranks ? m_rain_ranks->save_state(*m_rain) : m_rain->save_state();
     s.shallow = m_solver->save_state();
     s.shallow_time = m_time;
     s.shallow_births = m_births;
@@ -132,7 +138,8 @@ public:
     if (s.shallow_inflow_booked.size() != m_inflows.size())
       throw ConfigError("--resume: the checkpoint has " + std::to_string(s.shallow_inflow_booked.size()) + " inflow sources; expected " +
                         std::to_string(m_inflows.size()));
-    m_rain->restore_state(s.rain);
+    if (m_rain_ranks) m_rain_ranks->restore_state(*m_rain, s.rain);
+    else m_rain->restore_state(s.rain);
     m_solver->restore_state(s.shallow);
     m_time = s.shallow_time;
     m_births = s.shallow_births;
@@ -195,10 +202,13 @@ private:
 
   void catch_up(CoupledStep& out) {
     const auto t0 = std::chrono::steady_clock::now();
+    // Over ranks each rank's matrix first gathers every rank's hits, so that all drain the same matrix.
+    if (m_rain_ranks) m_rain_ranks->merge(*m_rain);
     if (m_soil.active()) infiltrate(m_time - m_solver->time());
     // Rain as mass: the cells holding a particle take their whole volume; a dry cell gives birth once it
     // holds the birth volume.
     core::Grid<VolumeCount> volume = m_rain->drain_volume(m_solver->wet_cells(), m_solver->birth_volume());
+    if (m_rain_ranks) m_rain_ranks->settle(*m_rain);
     // Inflows: the hydrograph's exact integral to now, spread over the source's cells.
     for (std::size_t k = 0; k < m_inflows.size(); ++k) {
       const std::uint64_t booked = inflow_due_counts(k);
@@ -236,6 +246,7 @@ private:
 
   const terrain::Terrain& m_terrain;
   std::unique_ptr<rain::RainModel> m_rain;
+  std::unique_ptr<rain::RainOverRanks> m_rain_ranks;  ///< null on one rank
   std::unique_ptr<shallow::Solver> m_solver;
   std::vector<sph::InflowSource> m_inflows;
   std::vector<std::vector<std::size_t>> m_inflow_cells;
@@ -258,8 +269,9 @@ core::Grid<float> infiltration_map(const soil::Soil& soil, const terrain::Terrai
 }
 
 std::unique_ptr<FlowEngine> make_shallow_engine(const terrain::Terrain& terrain, std::unique_ptr<rain::RainModel> rain,
-                                                std::unique_ptr<shallow::Solver> solver, std::vector<sph::InflowSource> inflows) {
-  auto engine = std::make_unique<ShallowEngine>(terrain, std::move(rain), std::move(solver), std::move(inflows));
+                                                std::unique_ptr<shallow::Solver> solver, std::vector<sph::InflowSource> inflows,
+                                                std::shared_ptr<parallel::Comm> ranks) {
+  auto engine = std::make_unique<ShallowEngine>(terrain, std::move(rain), std::move(solver), std::move(inflows), std::move(ranks));
   return engine;
 }
 

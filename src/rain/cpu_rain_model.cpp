@@ -35,6 +35,13 @@ public:
 
   PrecipitationMatrix read_matrix() override { return {m_hits, m_volume}; }
 
+  void write_matrix(const PrecipitationMatrix& matrix) override {
+    if (matrix.volume.size() != m_volume.size() || matrix.hits.size() != m_hits.size())
+      throw Error("rain: write_matrix: the matrix is not on this run's grid");
+    m_hits = matrix.hits;
+    m_volume = matrix.volume;
+  }
+
   DropSnapshot read_drops() override { return {m_x, m_y, m_z, m_vx, m_vy, m_vz, m_carried}; }
 
   RainTotals totals() override {

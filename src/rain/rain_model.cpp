@@ -30,6 +30,7 @@ physics::RainStepParams RainModel::base_params() const {
   p.seed_lo = static_cast<std::uint32_t>(c.seed);
   p.seed_hi = static_cast<std::uint32_t>(c.seed >> 32);
   p.max_cells_per_step = 4096;
+  p.first_drop = m_setup.first_drop;
   p.site_gain_rate = nullptr;
   return p;
 }

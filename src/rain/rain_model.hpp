@@ -63,6 +63,8 @@ public:
   /// Replaces the collision height field (the carpet of the last SPH step; terrain where dry).
   virtual void set_height_field(const core::Grid<float>& heights) = 0;
   [[nodiscard]] virtual PrecipitationMatrix read_matrix() = 0;
+  /// Replaces the precipitation matrix (the ranks' merge, rain/rain_over_ranks.hpp); same grid.
+  virtual void write_matrix(const PrecipitationMatrix& matrix) = 0;
   [[nodiscard]] virtual DropSnapshot read_drops() = 0;
   [[nodiscard]] virtual RainTotals totals() = 0;
   /// Takes whole SPH particles out of the matrix (paper eq. 22 with K = particle_volume / volume per

@@ -81,7 +81,20 @@ RainSetup make_rain_setup(const terrain::Terrain& terrain, const RainConfig& c, 
     }
   }
   if (s.drop_site.empty()) throw ConfigError("rain.area: no birth site lies inside the rainfall area");
+  s.all_drops = static_cast<std::int64_t>(s.drop_site.size());
   return s;
+}
+
+RainSetup share_of_drops(const RainSetup& whole, int rank, int ranks) {
+  if (whole.split()) throw Error("rain: share_of_drops needs the whole run's drops");
+  if (ranks < 1 || rank < 0 || rank >= ranks) throw Error("rain: share_of_drops: rank " + std::to_string(rank) + " of " + std::to_string(ranks));
+  const std::int64_t n = whole.all_drops;
+  const std::int64_t lo = n * rank / ranks;
+  const std::int64_t hi = n * (rank + 1) / ranks;
+  RainSetup part = whole;
+  part.drop_site.assign(whole.drop_site.begin() + lo, whole.drop_site.begin() + hi);
+  part.first_drop = lo;
+  return part;
 }
 
 RainConfig config_of(const scenario::Scenario& sc) {

@@ -36,7 +36,9 @@ struct RainSetup {
   RainConfig config;
   int site_nx = 0, site_ny = 0;      ///< site mesh over the whole domain
   double site_dx = 0, site_dy = 0;   ///< [m]
-  std::vector<std::uint32_t> drop_site;  ///< one drop per active site: its site index
+  std::vector<std::uint32_t> drop_site;  ///< one drop per active site: its site index (this rank's share)
+  std::int64_t first_drop = 0;           ///< the run's index of drop_site[0] (0 unless split over ranks)
+  std::int64_t all_drops = 0;            ///< the drops of the whole run, on every rank together
   double terminal_velocity_m_s = 0;
   double relaxation_time_s = 0;      ///< tau = v_t / g
   double birth_z = 0;                ///< [m]
@@ -45,8 +47,10 @@ struct RainSetup {
 
   [[nodiscard]] double site_area_m2() const { return site_dx * site_dy; }
   /// The rainfall area as discretised by the active sites [m^2]: the A of "I A t".
-  [[nodiscard]] double rain_area_m2() const { return static_cast<double>(drop_site.size()) * site_area_m2(); }
+  [[nodiscard]] double rain_area_m2() const { return static_cast<double>(all_drops) * site_area_m2(); }
+  /// The drops this model steps (all of them unless split over ranks).
   [[nodiscard]] std::int64_t drop_count() const { return static_cast<std::int64_t>(drop_site.size()); }
+  [[nodiscard]] bool split() const { return drop_count() != all_drops; }
   /// Centre of site s [m, local frame].
   void site_centre(std::uint32_t s, double& x, double& y) const {
     x = (static_cast<double>(s % static_cast<std::uint32_t>(site_nx)) + 0.5) * site_dx;
@@ -56,6 +60,11 @@ struct RainSetup {
 
 /// Builds the site mesh and the active sites. Throws ConfigError naming the key for bad values.
 RainSetup make_rain_setup(const terrain::Terrain& terrain, const RainConfig& config, const RainArea& area);
+
+/// Rank `rank`'s share of the drops of `whole` (one of `ranks` contiguous ranges of about equal size, in
+/// the sites' row-major order). A drop's path depends only on its number in the run, so the shares of
+/// all ranks together step exactly the drops of `whole`.
+RainSetup share_of_drops(const RainSetup& whole, int rank, int ranks);
 
 /// The drops' settings from a scenario's rain.* keys (drop diameter, wind, birth height, site spacing, seed).
 RainConfig config_of(const scenario::Scenario& sc);

@@ -10,6 +10,9 @@
 #include <numeric>
 
 #include "parallel/comm.hpp"
+#include "pipeline/flow_engine.hpp"
+#include "rain/rain_model.hpp"
+#include "rain/rain_setup.hpp"
 #include "shallow/shallow_scenes.hpp"
 #include "shallow/shallow_solver.hpp"
 
@@ -30,6 +33,19 @@ struct Outcome {
   std::int64_t count = 0, splits = 0, merges = 0;
 };
 
+/// The particles in the canonical order (y, x, then the rest): the same set, whatever the ranks.
+shallow::Particles canonical(const shallow::Particles& p) {
+  std::vector<std::size_t> order(p.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return std::tie(p.y[a], p.x[a], p.volume[a], p.u[a], p.v[a], p.h[a], p.d[a]) <
+           std::tie(p.y[b], p.x[b], p.volume[b], p.u[b], p.v[b], p.h[b], p.d[b]);
+  });
+  shallow::Particles sorted;
+  for (std::size_t i : order) sorted.push_copy(p, i);
+  return sorted;
+}
+
 Outcome outcome_of(shallow::Solver& s) {
   Outcome o;
   o.state = s.save_state();
@@ -40,22 +56,23 @@ Outcome outcome_of(shallow::Solver& s) {
   o.count = s.particle_count();
   o.splits = s.splits();
   o.merges = s.merges();
-  const shallow::Particles& p = o.state.particles;
-  std::vector<std::size_t> order(p.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return std::tie(p.y[a], p.x[a], p.volume[a], p.u[a], p.v[a], p.h[a], p.d[a]) <
-           std::tie(p.y[b], p.x[b], p.volume[b], p.u[b], p.v[b], p.h[b], p.d[b]);
-  });
-  shallow::Particles sorted;
-  for (std::size_t i : order) sorted.push_copy(p, i);
-  o.state.particles = sorted;
+  o.state.particles = canonical(o.state.particles);
   return o;
 }
 
 template <class T>
 bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+/// The first particle field that differs, or "".
+std::string first_difference(const shallow::Particles& p, const shallow::Particles& q) {
+  if (p.size() != q.size()) return "particle count " + std::to_string(p.size()) + " vs " + std::to_string(q.size());
+  if (!same_bits(p.x, q.x) || !same_bits(p.y, q.y)) return "positions";
+  if (!same_bits(p.u, q.u) || !same_bits(p.v, q.v)) return "velocities";
+  if (!same_bits(p.d, q.d) || !same_bits(p.h, q.h)) return "depths or smoothing lengths";
+  if (!same_bits(p.volume, q.volume)) return "volumes";
+  return "";
 }
 
 /// The first particle field or map that differs, or "".
@@ -65,10 +82,7 @@ std::string first_difference(const Outcome& a, const Outcome& b) {
   if (a.held != b.held) return "held volume";
   if (a.outflow != b.outflow) return "outflow";
   if (a.splits != b.splits || a.merges != b.merges) return "splits or merges";
-  if (!same_bits(p.x, q.x) || !same_bits(p.y, q.y)) return "positions";
-  if (!same_bits(p.u, q.u) || !same_bits(p.v, q.v)) return "velocities";
-  if (!same_bits(p.d, q.d) || !same_bits(p.h, q.h)) return "depths or smoothing lengths";
-  if (!same_bits(p.volume, q.volume)) return "volumes";
+  if (const std::string d = first_difference(p, q); !d.empty()) return d;
   if (!same_bits(a.depth.data, b.depth.data)) return "depth map";
   if (!same_bits(a.speed.data, b.speed.data)) return "speed map";
   return "";
@@ -143,16 +157,17 @@ TEST(Decomposition, ADamBreakAlongTheStripsIsTheOneRankRunBitForBit) {
   EXPECT_LT(err / norm, 0.05);
 }
 
+/// A valley 24 m x 48 m of 1 m cells falling 2 % to the south, with a pond at its middle [m].
+double valley_bed(double x, double y) {
+  const double across = 0.05 * std::fabs(x - 12.0), along = 0.02 * (48.0 - y);
+  const double pond = -0.4 * std::exp(-((x - 12) * (x - 12) + (y - 24) * (y - 24)) / 20.0);
+  return along + across + pond;
+}
+
 TEST(Decomposition, RainOnAValleyWithAnOutletIsTheOneRankRunBitForBit) {
-  // A valley 24 m x 48 m of 1 m cells falling 2 % to the south, with a pond at its middle; open edges,
-  // Manning friction, splitting and merging at the 1 m resolution; 1 mm of rain on every cell every
-  // 5 steps, and a point inflow's worth on one cell.
-  auto bed = [](double x, double y) {
-    const double across = 0.05 * std::fabs(x - 12.0), along = 0.02 * (48.0 - y);
-    const double pond = -0.4 * std::exp(-((x - 12) * (x - 12) + (y - 24) * (y - 24)) / 20.0);
-    return along + across + pond;
-  };
-  Scene sc{shaped_terrain(24, 48, 1.0, bed), shallow::ShallowConfig{}, {}, {}};
+  // The valley with open edges, Manning friction, splitting and merging at the 1 m resolution; 1 mm of
+  // rain on every cell every 5 steps, and a point inflow's worth on one cell.
+  Scene sc{shaped_terrain(24, 48, 1.0, valley_bed), shallow::ShallowConfig{}, {}, {}};
   sc.config.edges_open = true;
   const auto nx = sc.terrain.nx(), ny = sc.terrain.ny();
   sc.rain_before = [nx, ny](long k) {
@@ -191,6 +206,96 @@ TEST(Decomposition, AStateSavedOnTheseRanksContinuesOnOneRankBitForBit) {
   alone->restore_state(saved);
   for (int k = 0; k < 60; ++k) (void)alone->step(std::min(1.0, alone->stable_dt()));
   EXPECT_EQ(first_difference(outcome_of(*alone), straight), "") << "saved on " << world->size() << " ranks, restored on one";
+}
+
+/// The shallow engine on the valley (open edges) with its rain model, on `comm`'s ranks: each rank
+/// steps its share of the drops, blown north across the strips' edges (rows of cells) by a 1.5 m/s wind.
+std::unique_ptr<pipeline::FlowEngine> rained_valley(const terrain::Terrain& t, const std::shared_ptr<parallel::Comm>& comm) {
+  rain::RainConfig rc;
+  rc.wind_north_m_s = 1.5;
+  rc.wind_east_m_s = 0.5;
+  rain::RainSetup setup = rain::make_rain_setup(t, rc, {});
+  if (comm->size() > 1) setup = rain::share_of_drops(setup, comm->rank(), comm->size());
+  rain::Storm storm;
+  storm.uniform = rain::Hyetograph::constant(150.0, 0.0, 200.0);  // 8.3 mm in 200 s
+  auto rain_model = rain::make_cpu_rain_model(std::move(setup), std::move(storm), terrain::dry_surface(t), static_cast<float>(t.dx),
+                                              static_cast<float>(t.dy));
+  shallow::ShallowConfig c;
+  c.edges_open = true;
+  return pipeline::make_shallow_engine(t, std::move(rain_model), shallow::make_cpu_solver(t, c, comm), {}, comm);
+}
+
+void run_to(pipeline::FlowEngine& e, double t_end) {
+  while (e.time() < t_end - 1e-9) (void)e.step(e.rain().max_step(std::min(0.5, t_end - e.time())));
+}
+
+/// What a rained run ends with (collective: the balance and the state are summed over the ranks).
+struct RainedOutcome {
+  pipeline::WaterBalance balance;
+  pipeline::EngineState state;
+  core::Grid<float> depth;
+};
+
+RainedOutcome rained_outcome_of(pipeline::FlowEngine& e) {
+  RainedOutcome o{e.balance(), e.save_state(), e.depth_on_dem()};
+  o.state.shallow.particles = canonical(o.state.shallow.particles);
+  return o;
+}
+
+std::string first_difference(const RainedOutcome& a, const RainedOutcome& b) {
+  const pipeline::WaterBalance &p = a.balance, &q = b.balance;
+  if (p.rain_delivered != q.rain_delivered || p.rain_in_flight != q.rain_in_flight || p.rain_outside != q.rain_outside)
+    return "the rain's totals (delivered " + std::to_string(physics::to_m3(p.rain_delivered)) + " vs " +
+           std::to_string(physics::to_m3(q.rain_delivered)) + " m3)";
+  if (p.matrix_remainder != q.matrix_remainder) return "the rain waiting in the matrix";
+  if (p.held != q.held || p.outflow != q.outflow) return "held or outflow";
+  const rain::RainState &r = a.state.rain, &s = b.state.rain;
+  if (!same_bits(r.drops.x, s.drops.x) || !same_bits(r.drops.y, s.drops.y) || !same_bits(r.drops.z, s.drops.z) ||
+      !same_bits(r.drops.vz, s.drops.vz) || !same_bits(r.drops.carried, s.drops.carried))
+    return "the drops";
+  if (!same_bits(r.matrix.volume.data, s.matrix.volume.data) || !same_bits(r.matrix.hits.data, s.matrix.hits.data))
+    return "the precipitation matrix";
+  if (r.hits != s.hits || r.outside != s.outside || r.drained != s.drained) return "the rain's counters";
+  if (a.state.shallow_births != b.state.shallow_births) return "births";
+  if (const std::string d = first_difference(a.state.shallow.particles, b.state.shallow.particles); !d.empty()) return d;
+  if (!same_bits(a.depth.data, b.depth.data)) return "depth map";
+  return "";
+}
+
+TEST(Decomposition, RainSplitOverTheRanksIsTheOneRankRunBitForBit) {
+  // Each rank steps its share of the drops; the matrix is merged at the flow's catch-ups. The drops,
+  // the matrix, the births, the particles and the balance equal one rank's with all the drops; a state
+  // saved on these ranks continues on these ranks and on one rank as if never stopped.
+  const terrain::Terrain t = shaped_terrain(24, 48, 1.0, valley_bed);
+  const std::shared_ptr<parallel::Comm> world = parallel::world();
+  auto many = rained_valley(t, world);
+  run_to(*many, 120.0);
+  const pipeline::EngineState saved = many->save_state();
+  run_to(*many, 300.0);
+  const RainedOutcome straight = rained_outcome_of(*many);
+  EXPECT_TRUE(straight.balance.closes()) << straight.balance.error_m3() << " m3";
+  auto again = rained_valley(t, world);
+  again->restore_state(saved);
+  run_to(*again, 300.0);
+  const RainedOutcome resumed = rained_outcome_of(*again);
+  if (world->rank() != 0) return;
+  const double rain_m3 = 150.0 / 3.6e6 * 200.0 * 24 * 48;
+  std::printf("%d rank(s), rain split: %.6f m3 delivered of %.6f, %.6f waiting, %.6f held, %.6f out, %zu particles\n", world->size(),
+              physics::to_m3(straight.balance.rain_delivered), rain_m3, physics::to_m3(straight.balance.matrix_remainder),
+              physics::to_m3(straight.balance.held), physics::to_m3(straight.balance.outflow), straight.state.shallow.particles.size());
+  EXPECT_NEAR(physics::to_m3(straight.balance.rain_delivered + straight.balance.rain_outside), rain_m3, 1e-6 * rain_m3)
+      << "the storm's whole volume came down by 300 s, counted once over the ranks";
+  EXPECT_GT(straight.state.shallow.particles.size(), 50u);
+  EXPECT_GT(straight.balance.outflow, 0u);
+  EXPECT_EQ(first_difference(resumed, straight), "") << "saved and restored on " << world->size() << " ranks";
+  auto alone = rained_valley(t, parallel::local_comm());
+  run_to(*alone, 300.0);
+  EXPECT_EQ(first_difference(rained_outcome_of(*alone), straight), "") << "on " << world->size() << " ranks against one";
+  auto alone_resumed = rained_valley(t, parallel::local_comm());
+  alone_resumed->restore_state(saved);
+  run_to(*alone_resumed, 300.0);
+  EXPECT_EQ(first_difference(rained_outcome_of(*alone_resumed), straight), "")
+      << "saved on " << world->size() << " ranks, restored on one";
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "rain/rain_setup.hpp"
 #include "rain/test_terrains.hpp"
 
 using namespace rainflood;
@@ -253,6 +254,61 @@ TEST_P(RainBackend, SavedStateContinuesExactlyAsTheOriginal) {
   EXPECT_EQ(second.volume.data, first.volume.data);
   EXPECT_EQ(m->read_drops().z, first_drops.z);
   EXPECT_EQ(m->read_drops().carried, first_drops.carried);
+}
+
+TEST_P(RainBackend, TheSharesOfTheDropsStepExactlyTheWholeRunsDrops) {
+  // Over MPI ranks each rank steps a share of the drops (issue 22): the shares together are the whole
+  // run's drops to the bit, whatever their number, and their matrices and counters sum to its own.
+  const auto t = flat_terrain(37, 23, 2.0);  // 851 drops: shares of unequal size
+  rain::Storm storm;
+  storm.uniform = rain::Hyetograph::constant(60.0, 0.0, 600.0);
+  rain::RainConfig c;
+  c.wind_east_m_s = 6.0;  // some drops leave the domain sideways
+  c.birth_height_m = 15.0;
+  std::string why;
+  auto whole = make_model(GetParam(), t, c, {}, storm, why);
+  if (!whole) GTEST_SKIP() << why;
+  run_until(*whole, 90.0, 0.1);
+  const rain::DropSnapshot w = whole->read_drops();
+  const rain::PrecipitationMatrix wm = whole->read_matrix();
+  const rain::RainTotals wt = whole->totals();
+  const rain::RainSetup all = rain::make_rain_setup(t, c, {});
+  for (int ranks : {2, 3}) {
+    rain::DropSnapshot joined;
+    core::Grid<physics::VolumeCount> volume(t.nx(), t.ny(), 0);
+    core::Grid<std::uint32_t> hits(t.nx(), t.ny(), 0u);
+    physics::VolumeTotal in_flight = 0, outside = 0;
+    for (int r = 0; r < ranks; ++r) {
+      const rain::RainSetup share = rain::share_of_drops(all, r, ranks);
+      EXPECT_LE(std::abs(share.drop_count() - all.all_drops / ranks), 1) << "share " << r << " of " << ranks;
+      EXPECT_EQ(share.rain_area_m2(), all.rain_area_m2()) << "the rain's area is the whole run's on every share";
+      std::string chosen;
+      auto m = backends::make_rain_model(GetParam(), share, storm, terrain::dry_surface(t), static_cast<float>(t.dx),
+                                         static_cast<float>(t.dy), chosen);
+      run_until(*m, 90.0, 0.1);
+      const rain::DropSnapshot d = m->read_drops();
+      joined.x.insert(joined.x.end(), d.x.begin(), d.x.end());
+      joined.vy.insert(joined.vy.end(), d.vy.begin(), d.vy.end());
+      joined.z.insert(joined.z.end(), d.z.begin(), d.z.end());
+      joined.carried.insert(joined.carried.end(), d.carried.begin(), d.carried.end());
+      const rain::PrecipitationMatrix pm = m->read_matrix();
+      for (std::size_t k = 0; k < volume.size(); ++k) {
+        volume.data[k] += pm.volume.data[k];
+        hits.data[k] += pm.hits.data[k];
+      }
+      const rain::RainTotals mt = m->totals();
+      in_flight += mt.in_flight;
+      outside += mt.outside;
+    }
+    EXPECT_EQ(joined.x, w.x) << ranks << " shares";
+    EXPECT_EQ(joined.vy, w.vy);
+    EXPECT_EQ(joined.z, w.z);
+    EXPECT_EQ(joined.carried, w.carried);
+    EXPECT_EQ(volume.data, wm.volume.data) << "the shares' matrices sum to the whole run's";
+    EXPECT_EQ(hits.data, wm.hits.data);
+    EXPECT_TRUE(in_flight == wt.in_flight && outside == wt.outside);
+    EXPECT_GT(wt.outside, 0u) << "the wind blew some drops out, so the outside counter is tested too";
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, RainBackend, ::testing::Values(Backend::Cpu, Backend::Cuda), backend_label);
