@@ -9,8 +9,20 @@
 
 namespace rainflood::gis {
 namespace {
-std::string subdataset(const std::filesystem::path& path, const char* variable) {
+std::string subdataset(const std::filesystem::path& path, const std::string& variable) {
   return "NETCDF:\"" + path.string() + "\":" + variable;
+}
+
+/// Slice `slice` of variable `name`, with nodata and negative values as 0.
+core::Grid<float> read_slice(const FloodSeries& series, const std::string& name, std::size_t slice) {
+  if (slice >= series.times_s.size())
+    throw InputError("--replay " + series.path.string() + ": has no slice " + std::to_string(slice) + "; expected 0.." +
+                     std::to_string(series.times_s.size() - 1));
+  Raster r = read_raster(subdataset(series.path, name), "--replay " + series.path.string() + " (variable " + name + ")",
+                         static_cast<int>(slice) + 1);
+  for (float& d : r.values.data)
+    if (!std::isfinite(d) || d < 0) d = 0.0f;
+  return r.values;
 }
 }  // namespace
 
@@ -48,14 +60,8 @@ FloodSeries open_flood_series(const std::filesystem::path& path) {
   return s;
 }
 
-core::Grid<float> read_flood_depth(const FloodSeries& series, std::size_t slice) {
-  if (slice >= series.times_s.size())
-    throw InputError("--replay " + series.path.string() + ": has no slice " + std::to_string(slice) + "; expected 0.." +
-                     std::to_string(series.times_s.size() - 1));
-  Raster r = read_raster(subdataset(series.path, "depth"), "--replay " + series.path.string() + " (variable depth)", static_cast<int>(slice) + 1);
-  for (float& d : r.values.data)
-    if (!std::isfinite(d) || d < 0) d = 0.0f;
-  return r.values;
-}
+core::Grid<float> read_flood_depth(const FloodSeries& series, std::size_t slice) { return read_slice(series, "depth", slice); }
+
+core::Grid<float> read_flood_speed(const FloodSeries& series, std::size_t slice) { return read_slice(series, "speed", slice); }
 
 }  // namespace rainflood::gis

@@ -23,5 +23,7 @@ FloodSeries open_flood_series(const std::filesystem::path& path);
 
 /// The depth [m] of slice `slice` (0-based), 0 where the file has none (nodata, dry).
 core::Grid<float> read_flood_depth(const FloodSeries& series, std::size_t slice);
+/// The depth-averaged speed [m/s] of slice `slice`, 0 where the file has none.
+core::Grid<float> read_flood_speed(const FloodSeries& series, std::size_t slice);
 
 }  // namespace rainflood::gis

@@ -77,8 +77,9 @@ struct ViewArgs {
   double azimuth_deg = -60.0;
   double elevation_deg = 20.0;
   double distance_m = 0.0;           ///< 0 = frame the whole DEM
-  std::string water_colours = "shaded";  ///< "shaded" (Fresnel, absorption) or "depth" (the report's depth colours and a legend)
+  std::string water_colours = "shaded";  ///< "shaded" (Fresnel, absorption), "depth" or "speed" (the report's colours and a legend)
   double depth_top_m = 0.0;          ///< the depth colours' top [m]; 0 = a round ceiling of the deepest water so far
+  double speed_top_m_s = 0.0;        ///< the speed colours' top [m/s]; 0 = a round ceiling of the fastest wet cell so far
   std::string replay;                ///< render: a finished run's flood.nc to draw instead of simulating
   std::string drape;                 ///< an image over the terrain (orthophoto, land cover); empty = the elevation ramp
   double frames_per_hour = 0;        ///< render: frames per simulated hour (a time-lapse); 0 = --every decides

@@ -176,9 +176,12 @@ int run_main(int argc, char** argv) {
     cmd->add_option("--elevation", v.elevation_deg, "camera elevation above the horizon [degrees]")->capture_default_str();
     cmd->add_option("--distance", v.distance_m, "camera distance from the DEM's centre [m] (0 = frame the DEM)")->capture_default_str();
     cmd->add_option("--drape", v.drape, "an image to drape over the terrain: an orthophoto (RGB) or land cover (a colour table) GDAL can read");
-    cmd->add_option("--water-colours", v.water_colours, "shaded (reflection and absorption) or depth (the report's depth colours, with a legend)")
+    cmd->add_option("--water-colours", v.water_colours,
+                    "shaded (reflection and absorption), depth or speed (the report's depth or speed colours, with a legend)")
         ->capture_default_str();
     cmd->add_option("--depth-top", v.depth_top_m, "the depth colours' top [m] (0 = a round ceiling of the deepest water so far)")->capture_default_str();
+    cmd->add_option("--speed-top", v.speed_top_m_s, "the speed colours' top [m/s] (0 = a round ceiling of the fastest wet cell so far)")
+        ->capture_default_str();
     if (!headless) cmd->add_option("--screenshot", v.screenshot, "write the window's last frame to this PNG (with --frames)");
     if (headless) {
       cmd->add_option("--out", v.out_dir, "folder for frame_00000.png ...")->capture_default_str();
@@ -193,7 +196,7 @@ int run_main(int argc, char** argv) {
   auto* preview = cli.add_subcommand("preview", "a window that simulates and draws the run live");
   add_view_options(preview, preview_args, false);
   preview->footer("Controls: left mouse drag or arrow keys orbit; mouse wheel or +/- zoom; P SPH particles / carpet water;\n"
-                  "C shaded water / depth colours; R rain; S splashes; O overlay; ] faster, [ slower (coupled steps per frame);\n"
+                  "C shaded water / depth colours / speed colours; R rain; S splashes; O overlay; ] faster, [ slower (coupled steps per frame);\n"
                   "right click: depth and speed under the pointer; Space pause; Esc or Q quit.");
 
   try {

@@ -32,6 +32,18 @@ std::vector<std::uint8_t> read_rgb(const std::filesystem::path& png, int& w, int
   if (ds->RasterIO(GF_Read, 0, 0, w, h, px.data(), w, h, GDT_Byte, 3, bands, 3, 3 * w, 1, nullptr) != CE_None) return {};
   return px;
 }
+
+/// Pixels of two RGB images of one size whose largest channel difference is more than `by` levels.
+std::size_t pixels_differing(const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b, int by) {
+  std::size_t n = 0;
+  for (std::size_t p = 0; p < std::min(a.size(), b.size()) / 3; ++p) {
+    int d = 0;
+    for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(static_cast<int>(a[3 * p + c]) - static_cast<int>(b[3 * p + c])));
+    n += d > by;
+  }
+  return n;
+}
+
 }  // namespace
 
 TEST(Render, WritesHeadlessFramesThatGdalReads) {
@@ -80,18 +92,22 @@ TEST(Render, AReplayOfFloodNcGivesTheLiveRunsImage) {
   const auto again = read_rgb(dir / "replay" / "frame_00000.png", w, h);
   ASSERT_FALSE(dry.empty());
   ASSERT_EQ(wet.size(), again.size());
-  std::size_t water = 0, differ = 0;
-  for (std::size_t p = 0; p < wet.size() / 3; ++p) {
-    int d_water = 0, d_replay = 0;
-    for (int c = 0; c < 3; ++c) {
-      d_water = std::max(d_water, std::abs(static_cast<int>(wet[3 * p + c]) - static_cast<int>(dry[3 * p + c])));
-      d_replay = std::max(d_replay, std::abs(static_cast<int>(wet[3 * p + c]) - static_cast<int>(again[3 * p + c])));
-    }
-    water += d_water > 3;
-    differ += d_replay > 1;
-  }
+  const std::size_t water = pixels_differing(wet, dry, 3), differ = pixels_differing(wet, again, 1);
   EXPECT_GT(water, 200u) << "the frame at 180 s shows water (0.67 m deep at most)";
   EXPECT_EQ(differ, 0u) << "the replay's picture is the live run's";
+  // The speed colours too: the live run's speed map against flood.nc's speed slice.
+  const std::string by_speed = view + " --water-colours speed --speed-top 1";
+  const auto live_speed = test_support::run_command(k_exe + " render " + test_support::quoted(k_demo) + storm + by_speed +
+                                                    " --frames 2 --every 1800 --out " + test_support::quoted(dir / "live_speed"));
+  ASSERT_EQ(live_speed.exit_code, 0) << live_speed.output;
+  const auto replay_speed = test_support::run_command(k_exe + " render --replay " + test_support::quoted(dir / "run" / "flood.nc") +
+                                                      by_speed + " --frames 1 --out " + test_support::quoted(dir / "replay_speed"));
+  ASSERT_EQ(replay_speed.exit_code, 0) << replay_speed.output;
+  const auto wet_speed = read_rgb(dir / "live_speed" / "frame_00001.png", w, h);
+  const auto again_speed = read_rgb(dir / "replay_speed" / "frame_00000.png", w, h);
+  ASSERT_EQ(wet_speed.size(), again_speed.size());
+  EXPECT_GT(pixels_differing(wet_speed, wet, 3), 200u) << "the speed colours are not the shaded water";
+  EXPECT_EQ(pixels_differing(wet_speed, again_speed, 1), 0u) << "the replay's speed colours are the live run's";
   // A missing file and two sources get one line each.
   for (const std::string& bad : {std::string(" --replay /no/such/flood.nc"), " " + test_support::quoted(k_demo) + " --replay /no/such/flood.nc"}) {
     const auto r = test_support::run_command(k_exe + " render" + bad + " --out " + test_support::quoted(dir / "bad"));
@@ -111,13 +127,7 @@ TEST(Render, TheOrbitTurnsTheCameraAboutTheTerrain) {
   const auto f0 = read_rgb(out / "frame_00000.png", w, h), f1 = read_rgb(out / "frame_00001.png", w, h), f2 = read_rgb(out / "frame_00002.png", w, h);
   ASSERT_FALSE(f0.empty() || f1.empty() || f2.empty());
   auto changed = [&](const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b) {
-    std::size_t n = 0;
-    for (std::size_t p = 0; p < a.size() / 3; ++p) {
-      int d = 0;
-      for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(static_cast<int>(a[3 * p + c]) - static_cast<int>(b[3 * p + c])));
-      n += d > 3;
-    }
-    return static_cast<double>(n) / static_cast<double>(a.size() / 3);
+    return static_cast<double>(pixels_differing(a, b, 3)) / static_cast<double>(a.size() / 3);
   };
   EXPECT_GT(changed(f0, f1), 0.05) << "half a turn shows the terrain from the other side";
   EXPECT_LT(changed(f0, f2), 0.01) << "a whole turn comes back to the first view";

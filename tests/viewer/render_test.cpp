@@ -203,7 +203,7 @@ TEST_F(Headless, DepthColoursFollowTheReportsLegendAndTheShoreFadesIn) {
   const int n = 40;
   const terrain::Terrain t = plane(n, 1.0);
   RenderOptions opt;
-  opt.colour_by_depth = true;
+  opt.water_colours = WaterColours::Depth;
   opt.depth_top_m = 1.0;
   SceneRenderer r(t, default_environment(), opt);
   const OrbitCamera top = top_down(20, 20, 20);
@@ -239,6 +239,47 @@ TEST_F(Headless, DepthColoursFollowTheReportsLegendAndTheShoreFadesIn) {
   EXPECT_LT(std::abs(shown - bed), 0.6 * std::abs(full - bed)) << "but faded towards the bed";
   // Dry: the bed, untouched.
   for (int c = 0; c < 3; ++c) EXPECT_EQ(pixel(b, 35, 20, c), pixel(a, 35, 20, c));
+}
+
+TEST_F(Headless, SpeedColoursFollowTheReportsSpeedLegendNotTheDepth) {
+  // Straight down on 0.5 m of water everywhere west of x = 30 m, flowing at 0.4, 1.2 and 1.8 m/s in
+  // three bands: each band takes the report's speed colour of its speed; the depth does not matter.
+  const int n = 40;
+  const terrain::Terrain t = plane(n, 1.0);
+  RenderOptions opt;
+  opt.water_colours = WaterColours::Speed;
+  SceneRenderer r(t, default_environment(), opt);
+  const OrbitCamera top = top_down(20, 20, 20);
+  core::Grid<float> depth(n, n, 0.0f), speed(n, n, 0.0f);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < 30; ++i) {
+      depth.at(i, j) = 0.5f;
+      speed.at(i, j) = i < 10 ? 0.4f : (i < 20 ? 1.2f : 1.8f);
+    }
+  speed.at(35, 20) = 9.0f;  // a fast dry cell: not water, so it does not raise the legend's top
+  const int w = 200, h = 200;
+  FrameData wet;
+  wet.depth = &depth;
+  wet.speed = &speed;
+  const auto b = render(r, wet, top, w, h);
+  EXPECT_DOUBLE_EQ(r.speed_top(), report::nice_ceiling(1.8)) << "the automatic top is a round ceiling of the fastest wet cell";
+  auto pixel = [&](double east_m, double south_m, int c) {
+    const int x = static_cast<int>(east_m / 40.0 * w), y = static_cast<int>(south_m / 40.0 * h);
+    return static_cast<double>(b[4 * (static_cast<std::size_t>(y) * w + x) + c]);
+  };
+  const std::vector<report::RampStop> ramp = report::scaled(report::speed_ramp(), 0.0, r.speed_top());
+  const double east[] = {5.0, 15.0, 25.0}, v[] = {0.4, 1.2, 1.8};
+  for (int k = 0; k < 3; ++k) {
+    const report::Rgb expected = report::ramp_colour(ramp, v[k]);
+    EXPECT_NEAR(pixel(east[k], 20, 0), 255 * expected.r, 8) << "red at " << v[k] << " m/s";
+    EXPECT_NEAR(pixel(east[k], 20, 1), 255 * expected.g, 8) << "green at " << v[k] << " m/s";
+    EXPECT_NEAR(pixel(east[k], 20, 2), 255 * expected.b, 8) << "blue at " << v[k] << " m/s";
+  }
+  // The three bands differ (the same depth in each), and a frame without the speed is refused.
+  EXPECT_GT(std::abs(pixel(5, 20, 1) - pixel(25, 20, 1)) + std::abs(pixel(5, 20, 2) - pixel(25, 20, 2)), 40.0);
+  FrameData no_speed;
+  no_speed.depth = &depth;
+  EXPECT_THROW((void)render(r, no_speed, top, w, h), Error);
 }
 
 TEST(Picking, APixelGivesBackTheCellDrawnThere) {

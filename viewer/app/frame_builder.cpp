@@ -15,6 +15,7 @@ FrameBuilder::FrameBuilder(const terrain::Terrain& terrain, const SceneRenderer&
 void FrameBuilder::capture(pipeline::FlowEngine& run, bool want_particles, int frame) {
   m_frame = frame;
   m_depth = run.depth_on_dem();
+  m_speed = run.speed_on_dem();
   const terrain::Terrain& t = m_terrain;
   // Drops: local (x east, y south, z elevation) -> world; velocity north = -south.
   m_drop_xyz.clear();
@@ -76,6 +77,7 @@ void FrameBuilder::capture(pipeline::FlowEngine& run, bool want_particles, int f
 FrameData FrameBuilder::frame_data(const std::string& overlay) const {
   FrameData f;
   f.depth = &m_depth;
+  f.speed = &m_speed;
   f.particle_xyz = &m_particle_xyz;
   f.particle_radius_m = m_particle_radius;
   f.drop_xyz = &m_drop_xyz;

@@ -27,7 +27,7 @@ private:
   double m_drop_diameter;
   int m_max_new_splashes;
   int m_frame = 0;
-  core::Grid<float> m_depth;
+  core::Grid<float> m_depth, m_speed;  ///< [m], [m/s] per DEM cell
   core::Grid<std::uint32_t> m_last_hits;
   std::vector<float> m_drop_xyz, m_drop_velocity, m_particle_xyz;
   float m_particle_radius = 0;

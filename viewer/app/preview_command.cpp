@@ -53,7 +53,11 @@ void on_key(GLFWwindow* w, int key, int, int action, int) {
     case GLFW_KEY_S: if (action == GLFW_PRESS) opt.splashes = !opt.splashes; break;
     case GLFW_KEY_O: if (action == GLFW_PRESS) in->session->show_overlay = !in->session->show_overlay; break;
     case GLFW_KEY_SPACE: if (action == GLFW_PRESS) in->paused = !in->paused; break;
-    case GLFW_KEY_C: if (action == GLFW_PRESS) opt.colour_by_depth = !opt.colour_by_depth; break;
+    case GLFW_KEY_C:  // shaded, depth colours, speed colours, shaded again
+      if (action == GLFW_PRESS)
+        opt.water_colours = opt.water_colours == viewer::WaterColours::Shaded ? viewer::WaterColours::Depth
+                            : opt.water_colours == viewer::WaterColours::Depth ? viewer::WaterColours::Speed : viewer::WaterColours::Shaded;
+      break;
     case GLFW_KEY_RIGHT_BRACKET:
       in->every = std::min(in->every * 2, 1 << 16);
       std::cout << fmt::format("preview: {} coupled steps per frame\n", in->every) << std::flush;

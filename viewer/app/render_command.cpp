@@ -68,8 +68,11 @@ int run_replay(const ViewArgs& args) {
     const std::size_t slice = static_cast<std::size_t>(f) * static_cast<std::size_t>(every);
     if (slice >= series.times_s.size()) break;
     const core::Grid<float> depth = gis::read_flood_depth(series, slice);
+    const core::Grid<float> speed =
+        opt.water_colours == viewer::WaterColours::Speed ? gis::read_flood_speed(series, slice) : core::Grid<float>();
     viewer::FrameData frame;
     frame.depth = &depth;
+    if (!speed.data.empty()) frame.speed = &speed;
     if (!args.no_overlay) frame.overlay = fmt::format("t = {}  replay of {}\nslice {} of {}", viewer::clock_text(series.times_s[slice]),
                                                       series.path.filename().string(), slice + 1, series.times_s.size());
     camera.azimuth_deg = args.azimuth_deg + f * args.orbit_deg;

@@ -26,9 +26,11 @@ void check_viewer_args(const ViewArgs& a, bool preview) {
     throw ConfigError("--environment " + a.environment + ": no such file; expected an equirectangular PNG");
   if (!a.drape.empty() && !std::filesystem::is_regular_file(a.drape))
     throw ConfigError("--drape " + a.drape + ": no such file; expected an image (GeoTIFF) over the DEM");
-  if (a.water_colours != "shaded" && a.water_colours != "depth")
-    throw ConfigError("--water-colours " + a.water_colours + ": expected shaded or depth");
+  if (a.water_colours != "shaded" && a.water_colours != "depth" && a.water_colours != "speed")
+    throw ConfigError("--water-colours " + a.water_colours + ": expected shaded, depth or speed");
   if (!(a.depth_top_m >= 0) || !std::isfinite(a.depth_top_m)) throw ConfigError(fmt::format("--depth-top {}: expected >= 0 m (0 = automatic)", a.depth_top_m));
+  if (!(a.speed_top_m_s >= 0) || !std::isfinite(a.speed_top_m_s))
+    throw ConfigError(fmt::format("--speed-top {}: expected >= 0 m/s (0 = automatic)", a.speed_top_m_s));
   if (!(a.frames_per_hour >= 0) || a.frames_per_hour > 3.6e5)
     throw ConfigError(fmt::format("--per-hour {}: expected 0 (use --every) to 360000 frames per simulated hour", a.frames_per_hour));
   if (!std::isfinite(a.orbit_deg) || std::abs(a.orbit_deg) > 180) throw ConfigError(fmt::format("--orbit {}: expected -180 to 180 degrees per frame", a.orbit_deg));
@@ -51,8 +53,9 @@ RenderOptions render_options(const app::ViewArgs& a) {
   opt.show_particles = a.particles;
   opt.rain = !a.no_rain;
   opt.splashes = !a.no_splashes;
-  opt.colour_by_depth = a.water_colours == "depth";
+  opt.water_colours = a.water_colours == "depth" ? WaterColours::Depth : (a.water_colours == "speed" ? WaterColours::Speed : WaterColours::Shaded);
   opt.depth_top_m = a.depth_top_m;
+  opt.speed_top_m_s = a.speed_top_m_s;
   return opt;
 }
 

@@ -124,12 +124,14 @@ layout(location = 0) in vec4 vertex;  // world x, y [m]; mesh column, row
 uniform mat4 vp;
 uniform sampler2D bed;    // world z of the terrain at each mesh vertex
 uniform sampler2D depth;  // water depth [m] at each mesh vertex
+uniform sampler2D speed;  // flow speed [m/s] at each mesh vertex (the speed colours)
 uniform float wet;
 uniform float exaggeration;
 uniform vec2 spacing;     // world metres between mesh vertices, east and north
 out vec3 wpos;
 out vec3 n;
 out float h;
+out float s;
 float depth_at(ivec2 p) { return texelFetch(depth, clamp(p, ivec2(0), textureSize(depth, 0) - 1), 0).r; }
 float bed_at(ivec2 p) { return texelFetch(bed, clamp(p, ivec2(0), textureSize(bed, 0) - 1), 0).r; }
 float level(ivec2 p) {
@@ -151,20 +153,22 @@ void main() {
   n = normalize(vec3(-gx, -gy, 1.0));
   wpos = vec3(vertex.xy, level(p));
   h = depth_at(p);
+  s = h >= wet ? texelFetch(speed, clamp(p, ivec2(0), textureSize(speed, 0) - 1), 0).r : 0.0;  // dry: 0, as in flood.nc
   gl_Position = vp * vec4(wpos, 1.0);
 })";
 constexpr const char* k_water_fs = R"(
 in vec3 wpos;
 in vec3 n;
 in float h;  // the depth [m]
+in float s;  // the speed [m/s]
 uniform vec3 eye;
 uniform float wet;
-uniform int by_depth;          // 1: the depth ramp instead of the water's shading
+uniform int by_ramp;           // 0: the water's shading; 1: the depth ramp; 2: the speed ramp
 uniform int ramp_n;            // stops of the ramp (at most 8)
-uniform float ramp_at[8];      // [m], ascending
+uniform float ramp_at[8];      // [m] or [m/s], ascending
 uniform vec3 ramp_srgb[8];     // the report's legend colours, sRGB 0..1
 out vec4 colour;
-vec3 depth_colour(float d) {
+vec3 ramp_colour(float d) {
   vec3 c = ramp_srgb[0];
   for (int k = 1; k < ramp_n; ++k)
     if (d > ramp_at[k - 1]) c = mix(ramp_srgb[k - 1], ramp_srgb[k], clamp((d - ramp_at[k - 1]) / (ramp_at[k] - ramp_at[k - 1]), 0.0, 1.0));
@@ -186,8 +190,8 @@ void main() {
   vec3 scattered = vec3(0.02, 0.09, 0.14) + 0.3 * env(refract(v, nn, 1.0 / 1.333)) * vec3(0.25, 0.55, 0.65);
   vec3 src = fresnel * reflected + (1.0 - fresnel) * (1.0 - transmitted) * scattered;
   float alpha = 1.0 - (1.0 - fresnel) * transmitted;
-  if (by_depth == 1) {  // the legend's colour, lit a little by the sky's reflection
-    src = depth_colour(d) * (0.85 + 0.15 * c) + 0.3 * fresnel * reflected;
+  if (by_ramp != 0) {  // the legend's colour, lit a little by the sky's reflection
+    src = ramp_colour(by_ramp == 1 ? d : s) * (0.85 + 0.15 * c) + 0.3 * fresnel * reflected;
     alpha = 1.0;
   }
   // Premultiplied: the framebuffer (the bed) keeps 1 - alpha of its light.
@@ -356,7 +360,7 @@ struct SceneRenderer::Gl {
   GLuint terrain_vao = 0, terrain_vbo = 0, mesh_ibo = 0;
   GLsizei mesh_indices = 0;
   GLuint water_vao = 0, water_vbo = 0;
-  GLuint bed_tex = 0, depth_tex = 0;
+  GLuint bed_tex = 0, depth_tex = 0, speed_tex = 0;
   std::vector<float> depth_upload;
   GLuint particle_vao = 0, particle_vbo = 0;
   GLuint quad_vbo = 0;
@@ -375,7 +379,7 @@ struct SceneRenderer::Gl {
     glDeleteVertexArrays(6, vaos);
     GLuint bufs[] = {terrain_vbo, mesh_ibo, water_vbo, particle_vbo, quad_vbo, rain_pos, rain_vel, splash_vbo};
     glDeleteBuffers(8, bufs);
-    GLuint tex[] = {env_tex, matte_tex, splash_tex, text_tex, bed_tex, depth_tex, drape_tex, shadow_tex};
+    GLuint tex[] = {env_tex, matte_tex, splash_tex, text_tex, bed_tex, depth_tex, speed_tex, drape_tex, shadow_tex};
     glDeleteTextures(static_cast<GLsizei>(std::size(tex)), tex);
   }
 };
@@ -690,19 +694,24 @@ void SceneRenderer::build_terrain() {
   float_texture(g.bed_tex, bed.data());
   g.depth_upload.assign(bed.size(), 0.0f);
   float_texture(g.depth_tex, g.depth_upload.data());
+  float_texture(g.speed_tex, g.depth_upload.data());
 }
 
-void SceneRenderer::update_water(const core::Grid<float>& depth) {
+void SceneRenderer::update_water(const core::Grid<float>& depth, const core::Grid<float>* speed) {
   Gl& g = *m_gl;
   const MeshBuilder mb{m_terrain, m_stride, g.mesh_nx, g.mesh_ny};
-  for (int j = 0; j < g.mesh_ny; ++j)
-    for (int i = 0; i < g.mesh_nx; ++i) {
-      const float d = depth.at(mb.cell_x(i), mb.cell_y(j));
-      g.depth_upload[static_cast<std::size_t>(j) * g.mesh_nx + i] = std::isfinite(d) && d > 0 ? d : 0.0f;
-    }
-  glBindTexture(GL_TEXTURE_2D, g.depth_tex);
-  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
-  glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, g.mesh_nx, g.mesh_ny, GL_RED, GL_FLOAT, g.depth_upload.data());
+  auto upload = [&](const core::Grid<float>& grid, GLuint tex) {
+    for (int j = 0; j < g.mesh_ny; ++j)
+      for (int i = 0; i < g.mesh_nx; ++i) {
+        const float v = grid.at(mb.cell_x(i), mb.cell_y(j));
+        g.depth_upload[static_cast<std::size_t>(j) * g.mesh_nx + i] = std::isfinite(v) && v > 0 ? v : 0.0f;
+      }
+    glBindTexture(GL_TEXTURE_2D, tex);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, g.mesh_nx, g.mesh_ny, GL_RED, GL_FLOAT, g.depth_upload.data());
+  };
+  if (speed && m_options.water_colours == WaterColours::Speed) upload(*speed, g.speed_tex);
+  upload(depth, g.depth_tex);
 }
 
 void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int width, int height) {
@@ -765,11 +774,23 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
     glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(f.particle_xyz->size() * sizeof(float)), f.particle_xyz->data(), GL_STREAM_DRAW);
     glDrawArrays(GL_POINTS, 0, static_cast<GLsizei>(f.particle_xyz->size() / 3));
   } else if (m_options.water && f.depth) {
-    update_water(*f.depth);
+    const bool by_speed = m_options.water_colours == WaterColours::Speed;
+    if (by_speed && (!f.speed || f.speed->size() != f.depth->size()))
+      throw Error("viewer: the speed colours need the speed on the depth's grid, and this frame has none");
+    update_water(*f.depth, f.speed);
+    // Only the legend colours need the tops: a scan of every cell.
     if (m_options.depth_top_m > 0) {
       m_depth_top = m_options.depth_top_m;
-    } else if (m_options.colour_by_depth) {  // only the depth colours need it: a scan of every cell
+    } else if (m_options.water_colours == WaterColours::Depth) {
       m_depth_top = std::max(m_depth_top, report::nice_ceiling(std::max(0.1, products::largest_depth(m_terrain, *f.depth))));
+    }
+    if (m_options.speed_top_m_s > 0) {
+      m_speed_top = m_options.speed_top_m_s;
+    } else if (by_speed) {
+      float fastest = 0.1f;
+      for (std::size_t c = 0; c < f.speed->size(); ++c)
+        if (f.depth->data[c] >= m_options.wet_threshold_m && std::isfinite(f.speed->data[c])) fastest = std::max(fastest, f.speed->data[c]);
+      m_speed_top = std::max(m_speed_top, report::nice_ceiling(fastest));
     }
     glUseProgram(g.water);
     glUniform1i(at(g.water, "env_map"), 0);
@@ -779,13 +800,17 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
     glActiveTexture(GL_TEXTURE3);
     glBindTexture(GL_TEXTURE_2D, g.depth_tex);
     glUniform1i(at(g.water, "depth"), 3);
+    glActiveTexture(GL_TEXTURE6);
+    glBindTexture(GL_TEXTURE_2D, g.speed_tex);
+    glUniform1i(at(g.water, "speed"), 6);
     glActiveTexture(GL_TEXTURE0);
     glUniform1f(at(g.water, "exaggeration"), static_cast<float>(m_options.vertical_exaggeration));
     glUniform2f(at(g.water, "spacing"), static_cast<float>(m_terrain.dx * m_stride), static_cast<float>(m_terrain.dy * m_stride));
     glUniformMatrix4fv(at(g.water, "vp"), 1, GL_FALSE, vp.data());
     glUniform3fv(at(g.water, "eye"), 1, eye.data());
     glUniform1f(at(g.water, "wet"), static_cast<float>(m_options.wet_threshold_m));
-    const std::vector<report::RampStop> ramp = report::scaled(report::depth_ramp(), 0.0, m_depth_top);
+    const std::vector<report::RampStop> ramp = by_speed ? report::scaled(report::speed_ramp(), 0.0, m_speed_top)
+                                                        : report::scaled(report::depth_ramp(), 0.0, m_depth_top);
     const int stops = static_cast<int>(std::min<std::size_t>(ramp.size(), 8));
     std::vector<float> at_m(8, 0.0f), srgb(24, 0.0f);
     for (int k = 0; k < stops; ++k) {
@@ -794,7 +819,7 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
       srgb[3 * k + 1] = static_cast<float>(ramp[k].colour.g);
       srgb[3 * k + 2] = static_cast<float>(ramp[k].colour.b);
     }
-    glUniform1i(at(g.water, "by_depth"), m_options.colour_by_depth ? 1 : 0);
+    glUniform1i(at(g.water, "by_ramp"), by_speed ? 2 : (m_options.water_colours == WaterColours::Depth ? 1 : 0));
     glUniform1i(at(g.water, "ramp_n"), stops);
     glUniform1fv(at(g.water, "ramp_at"), 8, at_m.data());
     glUniform3fv(at(g.water, "ramp_srgb"), 8, srgb.data());
@@ -872,27 +897,31 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
     const TextImage img = render_text(f.overlay, height >= 600 ? 2 : 1);
     draw_text(img, 8.0f, static_cast<float>(height - 8 - img.height), width, height);
   }
-  if (m_options.colour_by_depth && m_options.water && !m_options.show_particles && !f.overlay.empty()) draw_depth_legend(width, height);
+  if (m_options.water_colours != WaterColours::Shaded && m_options.water && !m_options.show_particles && !f.overlay.empty())
+    draw_legend(width, height);
   glDisable(GL_BLEND);
   glBindVertexArray(0);
   const GLenum err = glGetError();
   if (err != GL_NO_ERROR) throw Error("viewer: OpenGL error " + std::to_string(err) + " while drawing a frame");
 }
 
-/// The depth colours' legend in the lower right corner: a bar of the ramp (drawn by scissored clears)
-/// and its ticks in metres.
-void SceneRenderer::draw_depth_legend(int width, int height) {
+/// The depth or speed colours' legend in the lower right corner: a bar of the ramp (drawn by scissored
+/// clears) and its ticks in metres or metres per second.
+void SceneRenderer::draw_legend(int width, int height) {
   const int scale = height >= 600 ? 2 : 1;
   const int bar_w = 14 * scale, bar_h = std::min(height / 3, 160 * scale), margin = 16;
   const int x0 = width - margin - bar_w - 60 * scale, y0 = margin + 10 * scale;
-  const std::vector<report::RampStop> ramp = report::scaled(report::depth_ramp(), 0.0, m_depth_top);
+  const bool by_speed = m_options.water_colours == WaterColours::Speed;
+  const double top = by_speed ? m_speed_top : m_depth_top;
+  const std::vector<report::RampStop> ramp = by_speed ? report::scaled(report::speed_ramp(), 0.0, top)
+                                                      : report::scaled(report::depth_ramp(), 0.0, top);
   glEnable(GL_SCISSOR_TEST);
   glScissor(x0 - 4, y0 - 4, bar_w + 8, bar_h + 8);
   glClearColor(0.1f, 0.1f, 0.1f, 1.0f);
   glClear(GL_COLOR_BUFFER_BIT);
   const int steps = 32;
   for (int k = 0; k < steps; ++k) {
-    const report::Rgb c = report::ramp_colour(ramp, (k + 0.5) / steps * m_depth_top);
+    const report::Rgb c = report::ramp_colour(ramp, (k + 0.5) / steps * top);
     const int ya = y0 + bar_h * k / steps, yb = y0 + bar_h * (k + 1) / steps;
     glScissor(x0, ya, bar_w, yb - ya);
     glClearColor(static_cast<float>(c.r), static_cast<float>(c.g), static_cast<float>(c.b), 1.0f);
@@ -910,10 +939,10 @@ void SceneRenderer::draw_depth_legend(int width, int height) {
     std::snprintf(text, sizeof text, "%g", v);
     return std::string(text);
   };
-  label(number(m_depth_top) + " m", x0 + bar_w + 6, y0 + bar_h);
-  label(number(0.5 * m_depth_top), x0 + bar_w + 6, y0 + bar_h / 2);
+  label(number(top) + (by_speed ? " m/s" : " m"), x0 + bar_w + 6, y0 + bar_h);
+  label(number(0.5 * top), x0 + bar_w + 6, y0 + bar_h / 2);
   label("0", x0 + bar_w + 6, y0);
-  label("depth", x0 - 2, y0 + bar_h + 14 * scale);
+  label(by_speed ? "speed" : "depth", x0 - 2, y0 + bar_h + 14 * scale);
 }
 
 void SceneRenderer::draw_text(const TextImage& img, float x_px, float y_px, int width, int height) {

@@ -22,6 +22,9 @@ namespace rainflood::viewer {
 
 struct TextImage;  // viewer/gl/overlay_font.hpp
 
+/// How the water is coloured: shaded as water, or in the report's legend colours of its depth or speed.
+enum class WaterColours { Shaded, Depth, Speed };
+
 struct RenderOptions {
   double vertical_exaggeration = 1.0;
   double drop_scale = 40;         ///< streak width = drop diameter x this (a 2 mm drop is far below a pixel at landscape scale)
@@ -33,8 +36,9 @@ struct RenderOptions {
   bool sky = true;                ///< the environment map as the background (else black)
   int max_mesh_side = 1024;       ///< terrain and water meshes are decimated to at most this many vertices a side
   double wet_threshold_m = 0.02;  ///< water thinner than this is not drawn (a film of a few particles on a slope)
-  bool colour_by_depth = false;   ///< the water in the report's depth colours, with a legend, instead of its shading
+  WaterColours water_colours = WaterColours::Shaded;  ///< Depth, Speed: the report's colours and a legend
   double depth_top_m = 0;         ///< the depth colours' top [m]; 0 = a round ceiling of the deepest water drawn so far
+  double speed_top_m_s = 0;       ///< the speed colours' top [m/s]; 0 = a round ceiling of the fastest wet cell so far
 };
 
 /// One splash: where a drop hit, the surface normal there, and the frame it started in.
@@ -47,6 +51,7 @@ struct Splash {
 
 struct FrameData {
   const core::Grid<float>* depth = nullptr;           ///< [m] per DEM cell (the carpet); null = no water
+  const core::Grid<float>* speed = nullptr;           ///< [m/s] per DEM cell; the speed colours need it (else 0)
   const std::vector<float>* particle_xyz = nullptr;   ///< world frame, 3 per particle
   float particle_radius_m = 0;
   const std::vector<float>* drop_xyz = nullptr;       ///< world frame, 3 per drop
@@ -92,6 +97,8 @@ public:
   [[nodiscard]] const DropTransfer& drop_transfer() const { return m_rtf; }
   /// The depth colours' top [m] of the last frame drawn.
   [[nodiscard]] double depth_top() const { return m_depth_top; }
+  /// The speed colours' top [m/s] of the last frame drawn.
+  [[nodiscard]] double speed_top() const { return m_speed_top; }
   /// The DEM cell under a pixel: the first valid cell whose drawn terrain the ray through normalised
   /// device coordinates (ndc_x, ndc_y), -1..1, meets, marched in steps of a quarter cell; false when
   /// the ray misses the terrain. aspect = width / height.
@@ -102,8 +109,9 @@ public:
 private:
   struct Gl;
   void build_terrain();
-  void update_water(const core::Grid<float>& depth);
-  void draw_depth_legend(int width, int height);
+  void update_water(const core::Grid<float>& depth, const core::Grid<float>* speed);
+  /// The legend of the depth or speed colours in the lower right corner.
+  void draw_legend(int width, int height);
   /// A text image with its bottom left corner at (x_px, y_px) of the bound width x height framebuffer.
   void draw_text(const TextImage& img, float x_px, float y_px, int width, int height);
   void build_shadow_map();
@@ -116,6 +124,7 @@ private:
   float m_top = 0;   ///< highest valid elevation [m]
   int m_stride = 1;
   double m_depth_top = 0;  ///< [m] the depth colours' top
+  double m_speed_top = 0;  ///< [m/s] the speed colours' top
   std::unique_ptr<Gl> m_gl;
 };
 
