@@ -20,7 +20,8 @@ add_library(rainflood_gl STATIC
   gl/scene_renderer.cpp
   gl/overlay_font.cpp
   gl/png_writer.cpp
-  gl/camera.cpp)
+  gl/camera.cpp
+  gl/camera_path.cpp)
 target_link_libraries(rainflood_gl PUBLIC rainflood_shading rainflood_core OpenGL::OpenGL OpenGL::EGL PRIVATE rainflood_warnings)
 if(RAINFLOOD_HAS_WINDOW)
   add_library(rainflood_window STATIC gl/window.cpp)

@@ -84,6 +84,7 @@ struct ViewArgs {
   std::string drape;                 ///< an image over the terrain (orthophoto, land cover); empty = the elevation ramp
   double frames_per_hour = 0;        ///< render: frames per simulated hour (a time-lapse); 0 = --every decides
   double orbit_deg = 0;              ///< render: degrees the camera turns about the terrain per frame
+  std::string camera_path;           ///< render: a CSV of camera key frames at simulated times (viewer/gl/camera_path.hpp)
 };
 
 int run_render(const ViewArgs& args, const std::string& command_line);

@@ -187,6 +187,9 @@ int run_main(int argc, char** argv) {
       cmd->add_option("--out", v.out_dir, "folder for frame_00000.png ...")->capture_default_str();
       cmd->add_flag("--video", v.video, "also assemble preview.mp4 with ffmpeg (it must be installed)");
       cmd->add_option("--orbit", v.orbit_deg, "degrees the camera turns about the terrain per frame (counter-clockwise seen from above)")->capture_default_str();
+      cmd->add_option("--camera-path", v.camera_path,
+                      "a CSV of camera key frames, t_s,azimuth_deg,elevation_deg,distance_m[,target_east_m,target_north_m], "
+                      "interpolated at each frame's simulated time");
       cmd->add_option("--per-hour", v.frames_per_hour, "frames per simulated hour, for a time-lapse (instead of --every)")->capture_default_str();
       cmd->add_option("--replay", v.replay, "draw a finished run's flood.nc (its depth slices; --every K: every K-th slice) instead of simulating");
     }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <fstream>
 #include <vector>
 
 #include "gis/gis_test_util.hpp"
@@ -132,6 +133,48 @@ TEST(Render, TheOrbitTurnsTheCameraAboutTheTerrain) {
   EXPECT_GT(changed(f0, f1), 0.05) << "half a turn shows the terrain from the other side";
   EXPECT_LT(changed(f0, f2), 0.01) << "a whole turn comes back to the first view";
   std::printf("pixels changed: half a turn %.3f, a whole turn %.4f\n", changed(f0, f1), changed(f0, f2));
+}
+
+TEST(Render, ACameraPathPutsTheCameraWhereItsKeysSay) {
+  // Keys at t = 0 (azimuth 0, elevation 30) and t = 1 ms (azimuth 90, elevation 50, 20 m east): frame 0
+  // (t = 0) is the view of --azimuth 0 --elevation 30; frame 1 (t = 0.1 s, past the last key, which
+  // holds) that of --azimuth 90 --elevation 50 with the target moved, which the flags cannot do, so it
+  // differs from the view without the move.
+  TempDir out("camera-path");
+  const auto path = out / "path.csv";
+  {
+    std::ofstream f(path);
+    f << "t_s,azimuth_deg,elevation_deg,distance_m,target_east_m,target_north_m\n0,0,30,0\n0.001,90,50,0,20,0\n";
+  }
+  const std::string common = " --frames 2 --every 1 --no-rain --no-splashes --no-overlay --width 160 --height 90";
+  const auto along = test_support::run_command(render_command(out, common + " --camera-path " + test_support::quoted(path)));
+  ASSERT_EQ(along.exit_code, 0) << along.output;
+  TempDir first("camera-first"), last("camera-last");
+  ASSERT_EQ(test_support::run_command(render_command(first, common + " --azimuth 0 --elevation 30")).exit_code, 0);
+  ASSERT_EQ(test_support::run_command(render_command(last, common + " --azimuth 90 --elevation 50")).exit_code, 0);
+  int w = 0, h = 0;
+  const auto p0 = read_rgb(out / "frame_00000.png", w, h), p1 = read_rgb(out / "frame_00001.png", w, h);
+  const auto a0 = read_rgb(first / "frame_00000.png", w, h), b1 = read_rgb(last / "frame_00001.png", w, h);
+  ASSERT_FALSE(p0.empty() || p1.empty() || a0.empty() || b1.empty());
+  EXPECT_EQ(pixels_differing(p0, a0, 1), 0u) << "the first key is the camera at t = 0";
+  EXPECT_GT(pixels_differing(p1, b1, 3), 100u) << "the last key's target is 20 m east of the centre";
+  EXPECT_GT(pixels_differing(p0, p1, 3), 1000u) << "the camera moved between the frames";
+  // Bad paths: one line naming the option, the file and the line.
+  {
+    std::ofstream f(out / "back.csv");
+    f << "0,0,30,0\n10,90,50,0\n5,90,50,0\n";
+  }
+  {
+    std::ofstream f(out / "short.csv");
+    f << "0,0,30\n";
+  }
+  for (const std::string name : {"back.csv", "short.csv", "none.csv"}) {
+    const auto r = test_support::run_command(render_command(out, "--camera-path " + test_support::quoted(out / name)));
+    EXPECT_NE(r.exit_code, 0) << name;
+    EXPECT_NE(r.output.find("--camera-path"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(name), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << "one line: " << r.output;
+  }
 }
 
 TEST(Render, BadInputGetsOneLine) {

@@ -10,6 +10,7 @@
 #include "core/error.hpp"
 #include "report/palettes.hpp"
 #include "report/colour_ramp.hpp"
+#include "viewer/gl/camera_path.hpp"
 #include "viewer/gl/scene_renderer.hpp"
 
 using namespace rainflood;
@@ -280,6 +281,29 @@ TEST_F(Headless, SpeedColoursFollowTheReportsSpeedLegendNotTheDepth) {
   FrameData no_speed;
   no_speed.depth = &depth;
   EXPECT_THROW((void)render(r, no_speed, top, w, h), Error);
+}
+
+TEST(CameraPath, InterpolatesBetweenItsKeysAndHoldsAtTheEnds) {
+  // No GL: the path's camera at a time, against the keys by hand.
+  const CameraPath path({{0, 0, 30, 0, 0, 0}, {100, 180, 50, 400, 20, -10}, {200, 360, 50, 400, 20, -10}});
+  OrbitCamera framed;
+  framed.target = Eigen::Vector3d(5, 6, 7);
+  framed.distance = 1;
+  auto framing = [](const OrbitCamera&) { return 1000.0; };
+  const OrbitCamera before = path.at(-5, framed, framing), mid = path.at(50, framed, framing), turn = path.at(150, framed, framing),
+                    after = path.at(1e9, framed, framing);
+  EXPECT_DOUBLE_EQ(before.azimuth_deg, 0);
+  EXPECT_DOUBLE_EQ(before.distance, 1000) << "distance 0: the distance that frames the DEM";
+  EXPECT_DOUBLE_EQ(mid.azimuth_deg, 90);
+  EXPECT_DOUBLE_EQ(mid.elevation_deg, 40);
+  EXPECT_DOUBLE_EQ(mid.distance, 700);
+  EXPECT_TRUE(mid.target.isApprox(Eigen::Vector3d(15, 1, 7))) << mid.target.transpose();
+  EXPECT_DOUBLE_EQ(turn.azimuth_deg, 270) << "the azimuth goes on turning past 180, as the keys say";
+  EXPECT_DOUBLE_EQ(after.azimuth_deg, 360);
+  EXPECT_TRUE(after.target.isApprox(Eigen::Vector3d(25, -4, 7)));
+  EXPECT_THROW(CameraPath({}), ConfigError);
+  EXPECT_THROW(CameraPath({{0, 0, 30, 0, 0, 0}, {0, 10, 30, 0, 0, 0}}), ConfigError) << "times must increase";
+  EXPECT_THROW(CameraPath({{0, 0, 95, 0, 0, 0}}), ConfigError) << "elevation above 89 degrees";
 }
 
 TEST(Picking, APixelGivesBackTheCellDrawnThere) {

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "app/commands.hpp"
 #include "app/progress.hpp"
@@ -14,6 +15,7 @@
 #include "core/error.hpp"
 #include "gis/flood_series.hpp"
 #include "viewer/app/view_session.hpp"
+#include "viewer/gl/camera_path.hpp"
 #include "viewer/gl/gl_context.hpp"
 #include "viewer/gl/png_writer.hpp"
 
@@ -45,6 +47,22 @@ int frame_stride(const ViewArgs& args, double step_s) {
   return std::max(1, static_cast<int>(std::lround(3600.0 / args.frames_per_hour / step_s)));
 }
 
+/// The camera path of --camera-path, if given.
+std::optional<viewer::CameraPath> camera_path_of(const ViewArgs& args) {
+  if (args.camera_path.empty()) return std::nullopt;
+  return viewer::CameraPath::read(args.camera_path);
+}
+
+/// Frame f's camera at simulated time t_s [s]: the path's (or the framed default view), turned by the orbit.
+viewer::OrbitCamera frame_camera(const viewer::OrbitCamera& framed, const std::optional<viewer::CameraPath>& path, double t_s, int f,
+                                 const ViewArgs& args, const viewer::SceneRenderer& renderer) {
+  const double aspect = static_cast<double>(args.width) / args.height;
+  viewer::OrbitCamera c =
+      path ? path->at(t_s, framed, [&](const viewer::OrbitCamera& k) { return viewer::framing_distance(renderer, k, aspect); }) : framed;
+  c.azimuth_deg += f * args.orbit_deg;
+  return c;
+}
+
 /// `render --replay RUN/flood.nc`: the frames drawn from a finished run's depth slices on the file's
 /// own grid, with no simulation (so no rain and no splashes); frame f is slice f x --every.
 int run_replay(const ViewArgs& args) {
@@ -56,7 +74,8 @@ int run_replay(const ViewArgs& args) {
   opt.show_particles = false;
   const std::unique_ptr<viewer::SceneRenderer> owned = viewer::make_renderer(args, series.terrain, opt);
   viewer::SceneRenderer& renderer = *owned;
-  viewer::OrbitCamera camera = viewer::view_camera(args, renderer, static_cast<double>(args.width) / args.height);
+  const viewer::OrbitCamera framed = viewer::view_camera(args, renderer, static_cast<double>(args.width) / args.height);
+  const std::optional<viewer::CameraPath> path = camera_path_of(args);
   const std::filesystem::path out(args.out_dir);
   ensure_output_dir(out);
   viewer::OffscreenTarget target(args.width, args.height);
@@ -75,9 +94,8 @@ int run_replay(const ViewArgs& args) {
     if (!speed.data.empty()) frame.speed = &speed;
     if (!args.no_overlay) frame.overlay = fmt::format("t = {}  replay of {}\nslice {} of {}", viewer::clock_text(series.times_s[slice]),
                                                       series.path.filename().string(), slice + 1, series.times_s.size());
-    camera.azimuth_deg = args.azimuth_deg + f * args.orbit_deg;
     target.bind();
-    renderer.draw(frame, camera, args.width, args.height);
+    renderer.draw(frame, frame_camera(framed, path, series.times_s[slice], f, args, renderer), args.width, args.height);
     viewer::write_png((out / fmt::format("frame_{:05d}.png", f)).string(), target.read_rgba(), args.width, args.height);
     ++written;
   }
@@ -109,10 +127,12 @@ int run_render(const ViewArgs& args, const std::string& /*command_line*/) {
   install_stop_handlers();
   Progress progress(session.end_time());
   const int every = frame_stride(args, session.coupled_step_s());
+  const viewer::OrbitCamera framed = session.camera();
+  const std::optional<viewer::CameraPath> path = camera_path_of(args);
   int written = 0;
   for (int f = 0; f < args.frames && !stop_requested(); ++f) {
     const bool more = f == 0 || session.advance(every);
-    session.camera().azimuth_deg = args.azimuth_deg + f * args.orbit_deg;
+    session.camera() = frame_camera(framed, path, session.time(), f, args, session.renderer());
     target.bind();
     session.draw(f, args.width, args.height);
     viewer::write_png((out / fmt::format("frame_{:05d}.png", f)).string(), target.read_rgba(), args.width, args.height);

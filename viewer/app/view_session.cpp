@@ -8,6 +8,7 @@
 
 #include "core/error.hpp"
 #include "gis/drape_reader.hpp"
+#include "viewer/gl/camera_path.hpp"
 #include "viewer/gl/gl.hpp"
 #include "viewer/shading/environment.hpp"
 
@@ -35,6 +36,7 @@ void check_viewer_args(const ViewArgs& a, bool preview) {
     throw ConfigError(fmt::format("--per-hour {}: expected 0 (use --every) to 360000 frames per simulated hour", a.frames_per_hour));
   if (!std::isfinite(a.orbit_deg) || std::abs(a.orbit_deg) > 180) throw ConfigError(fmt::format("--orbit {}: expected -180 to 180 degrees per frame", a.orbit_deg));
   if (a.distance_m < 0) throw ConfigError(fmt::format("--distance {}: expected >= 0 m (0 = frame the DEM)", a.distance_m));
+  if (!a.camera_path.empty()) (void)viewer::CameraPath::read(a.camera_path);  // a bad path stops the command before the run
 }
 
 }  // namespace rainflood::app
@@ -71,10 +73,11 @@ OrbitCamera view_camera(const app::ViewArgs& a, const SceneRenderer& renderer, d
   c.target = renderer.centre();
   c.azimuth_deg = a.azimuth_deg;
   c.elevation_deg = a.elevation_deg;
-  if (a.distance_m > 0) {
-    c.distance = a.distance_m;
-    return c;
-  }
+  c.distance = a.distance_m > 0 ? a.distance_m : framing_distance(renderer, c, aspect);
+  return c;
+}
+
+double framing_distance(const SceneRenderer& renderer, OrbitCamera c, double aspect) {
   // The nearest distance (in steps of 4 %) at which the terrain's box lies within 94 % of the frame.
   const Eigen::Vector3d half = renderer.half_extent();
   for (c.distance = 0.8 * renderer.radius(); c.distance < 8 * renderer.radius(); c.distance *= 1.04) {
@@ -90,7 +93,7 @@ OrbitCamera view_camera(const app::ViewArgs& a, const SceneRenderer& renderer, d
     }
     if (inside) break;
   }
-  return c;
+  return c.distance;
 }
 
 ViewSession::ViewSession(const app::ViewArgs& a) : m_setup(app::set_up_run(a.run)) {

@@ -30,6 +30,8 @@ std::unique_ptr<SceneRenderer> make_renderer(const app::ViewArgs& args, const te
 /// The orbit camera of the command's options: unless --distance is given, at the nearest distance that
 /// holds the terrain's box in the frame of this width / height.
 OrbitCamera view_camera(const app::ViewArgs& args, const SceneRenderer& renderer, double aspect);
+/// The nearest distance [m] from c's target, looking as c looks, at which the whole terrain is in the frame.
+double framing_distance(const SceneRenderer& renderer, OrbitCamera c, double aspect);
 
 class ViewSession {
 public:
