@@ -177,6 +177,18 @@ TEST(Render, ACameraPathPutsTheCameraWhereItsKeysSay) {
   }
 }
 
+TEST(Render, SaysWhenTheRainStepHidesTheDropsInFlight) {
+  // A 10 s rain step against a fall of about 5 s (30 m at 6.5 m/s): every drop lands within a step.
+  TempDir out("render-rain-step");
+  const auto slow = test_support::run_command(render_command(out, "--frames 1 --set run.rain_dt_s=10 --width 64 --height 36"));
+  ASSERT_EQ(slow.exit_code, 0) << slow.output;
+  EXPECT_NE(slow.output.find("no drop is in flight"), std::string::npos) << slow.output;
+  EXPECT_NE(slow.output.find("--set run.rain_dt_s="), std::string::npos) << "it says what draws the rain: " << slow.output;
+  const auto fast = test_support::run_command(render_command(out, "--frames 1 --width 64 --height 36"));  // 0.1 s
+  ASSERT_EQ(fast.exit_code, 0) << fast.output;
+  EXPECT_EQ(fast.output.find("no drop is in flight"), std::string::npos) << fast.output;
+}
+
 TEST(Render, BadInputGetsOneLine) {
   TempDir out("render-bad");
   for (const std::string& bad : {std::string("--frames 0"), std::string("--width 4"), std::string("--environment /no/such/sky.png"),

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <iostream>
 
 #include "core/error.hpp"
 #include "gis/drape_reader.hpp"
@@ -105,6 +106,14 @@ ViewSession::ViewSession(const app::ViewArgs& a) : m_setup(app::set_up_run(a.run
   show_overlay = !a.no_overlay;
   m_setup.engine->set_stage_timing(true);
   m_last_frame = std::chrono::steady_clock::now();
+  // A drop lives one rain step at least: with a step longer than its whole fall, every drop is born and
+  // lands within the step, and a frame (drawn between steps) shows no rain in flight.
+  const rain::RainSetup& rs = m_setup.engine->rain().setup();
+  const double fall_s = (rs.birth_z - rs.fill_low_z) / rs.terminal_velocity_m_s;
+  if (!a.no_rain && m_setup.scenario.rain_dt_s > fall_s)
+    std::cerr << fmt::format("rainflood: the rain step (run.rain_dt_s = {:g} s) is longer than a drop's fall (about {:.1f} s): no drop is "
+                             "in flight when a frame is drawn, so only the splashes show the rain; --set run.rain_dt_s={:g} draws it\n",
+                             m_setup.scenario.rain_dt_s, fall_s, std::max(0.1, std::floor(10 * fall_s / 4) / 10));
 }
 
 std::string ViewSession::probe(double px, double py, int width, int height) {
