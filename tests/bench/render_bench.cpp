@@ -78,6 +78,7 @@ void table_one(int frames, int w, int h, int warmup) {
       pipeline::FlowEngine& run = *engine;
       run.set_stage_timing(true);
       RenderOptions opt;
+      opt.rain_coverage = 0;  // every drop: the benchmark measures the streaks' cost
       opt.show_particles = m.particles;
       opt.water = m.water;
       opt.splashes = m.splashes;
@@ -150,6 +151,7 @@ void large_scene(int frames, int w, int h) {
   std::printf("%-34s %8s %10s %9s\n", "what is drawn", "FPS", "ms/frame", "vs terrain");
   RenderOptions opt;
   opt.max_mesh_side = 2048;
+  opt.rain_coverage = 0;  // all 1e6 streaks, as issue 23 asks
   SceneRenderer r(t, default_environment(), opt);
   OrbitCamera cam;
   cam.target = r.centre();

@@ -283,6 +283,48 @@ TEST_F(Headless, SpeedColoursFollowTheReportsSpeedLegendNotTheDepth) {
   EXPECT_THROW((void)render(r, no_speed, top, w, h), Error);
 }
 
+TEST_F(Headless, ALandscapesRainIsThinnedToAVeilNotAWall) {
+  // 40,000 drops over a 400 m plane seen whole: at the least streak size (0.8 x 6 pixels at the
+  // target) all of them wall the plane off; thinned to rain_coverage = 0.2 of the frame's pixels
+  // (about 2,400 streaks of 4.8 pixels here), they change well under half as many pixels, are still
+  // many streaks, and the same drops each frame.
+  const terrain::Terrain t = plane(40, 10.0);
+  std::vector<float> xyz, vel;
+  for (int k = 0; k < 40000; ++k) {
+    xyz.insert(xyz.end(), {2.0f + 0.01f * static_cast<float>(k % 200) * 198.0f, 2.0f + 0.01f * static_cast<float>(k / 200) * 198.0f,
+                           5.0f + 0.001f * static_cast<float>(k % 997)});
+    vel.insert(vel.end(), {0.0f, 0.0f, -6.5f});
+  }
+  FrameData dry, rain;
+  rain.drop_xyz = &xyz;
+  rain.drop_velocity = &vel;
+  const int w = 320, h = 180;
+  auto covered = [&](double coverage, std::size_t& drawn) {
+    RenderOptions opt;
+    opt.rain_coverage = coverage;
+    SceneRenderer r(t, default_environment(), opt);
+    OrbitCamera cam;
+    cam.target = r.centre();
+    cam.distance = 1.9 * r.radius();
+    const auto a = render(r, dry, cam, w, h);
+    const auto b = render(r, rain, cam, w, h);
+    drawn = r.drawn_drops();
+    const auto again = render(r, rain, cam, w, h);
+    EXPECT_EQ(b, again) << "the same drops are drawn each frame";
+    std::size_t changed = 0;
+    for (std::size_t p = 0; p < static_cast<std::size_t>(w) * h; ++p) changed += differs(a, b, p);
+    return static_cast<double>(changed) / (w * h);
+  };
+  std::size_t all = 0, thinned = 0;
+  const double wall = covered(0, all), veil = covered(0.2, thinned);
+  std::printf("rain over the frame: every drop %.2f of the pixels (%zu streaks), thinned %.2f (%zu streaks)\n", wall, all, veil, thinned);
+  EXPECT_EQ(all, 40000u);
+  EXPECT_GT(wall, 0.15) << "every drop at the least streak size: a wall over the plane (a fifth of the frame)";
+  EXPECT_LT(veil, 0.6 * wall);
+  EXPECT_GT(thinned, 500u) << "thinned, it is still rain";
+  EXPECT_LT(thinned, 20000u);
+}
+
 TEST(CameraPath, InterpolatesBetweenItsKeysAndHoldsAtTheEnds) {
   // No GL: the path's camera at a time, against the keys by hand.
   const CameraPath path({{0, 0, 30, 0, 0, 0}, {100, 180, 50, 400, 20, -10}, {200, 360, 50, 400, 20, -10}});

@@ -859,6 +859,7 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
     }
   }
   // Rain streaks, lit by PRT.
+  m_drawn_drops = 0;
   if (m_options.rain && f.drop_xyz && f.drop_velocity && !f.drop_xyz->empty()) {
     glUseProgram(g.rain);
     glUniformMatrix4fv(at(g.rain, "vp"), 1, GL_FALSE, vp.data());
@@ -881,13 +882,34 @@ void SceneRenderer::draw(const FrameData& f, const OrbitCamera& camera, int widt
     glActiveTexture(GL_TEXTURE1);
     glBindTexture(GL_TEXTURE_2D, g.matte_tex);
     glUniform1i(at(g.rain, "matte"), 1);
+    // The streaks one frame can hold: a streak covers about width x length pixels at the target.
+    const std::size_t drops = f.drop_xyz->size() / 3;
+    const double streak_px = (streak_width / metres_per_px) * (exposure * k_drawn_fall_speed_m_s / metres_per_px);
+    const double room = m_options.rain_coverage * width * height / std::max(1.0, streak_px);
+    const std::vector<float>*xyz = f.drop_xyz, *velocity = f.drop_velocity;
+    std::vector<float> thin_xyz, thin_velocity;
+    if (m_options.rain_coverage > 0 && static_cast<double>(drops) > room) {
+      // Drop i is drawn when a hash of i falls below the kept share: an even subset, the same each frame.
+      const auto keep = static_cast<std::uint32_t>(std::min(1.0, room / static_cast<double>(drops)) * 4294967295.0);
+      for (std::size_t i = 0; i < drops; ++i) {
+        std::uint32_t x = static_cast<std::uint32_t>(i) * 2654435761u;
+        x ^= x >> 16;
+        x *= 2246822519u;
+        x ^= x >> 13;
+        if (x > keep) continue;
+        thin_xyz.insert(thin_xyz.end(), xyz->begin() + 3 * i, xyz->begin() + 3 * i + 3);
+        thin_velocity.insert(thin_velocity.end(), velocity->begin() + 3 * i, velocity->begin() + 3 * i + 3);
+      }
+      xyz = &thin_xyz;
+      velocity = &thin_velocity;
+    }
+    m_drawn_drops = xyz->size() / 3;
     glBindVertexArray(g.rain_vao);
     glBindBuffer(GL_ARRAY_BUFFER, g.rain_pos);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(f.drop_xyz->size() * sizeof(float)), f.drop_xyz->data(), GL_STREAM_DRAW);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(xyz->size() * sizeof(float)), xyz->data(), GL_STREAM_DRAW);
     glBindBuffer(GL_ARRAY_BUFFER, g.rain_vel);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(f.drop_velocity->size() * sizeof(float)), f.drop_velocity->data(),
-                 GL_STREAM_DRAW);
-    glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(f.drop_xyz->size() / 3));
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(velocity->size() * sizeof(float)), velocity->data(), GL_STREAM_DRAW);
+    glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(xyz->size() / 3));
     glActiveTexture(GL_TEXTURE0);
   }
   glDepthMask(GL_TRUE);

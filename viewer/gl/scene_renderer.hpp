@@ -29,6 +29,10 @@ struct RenderOptions {
   double vertical_exaggeration = 1.0;
   double drop_scale = 40;         ///< streak width = drop diameter x this (a 2 mm drop is far below a pixel at landscape scale)
   double exposure_s = 1.0 / 30;   ///< streak length = speed x exposure (the virtual camera's shutter)
+  /// The share of the frame's pixels the streaks may cover at the target's scale: more drops than that
+  /// are thinned to an even, fixed subset (the same drops every frame), so that a landscape's rain is a
+  /// veil and not a wall; 0 = every drop.
+  double rain_coverage = 0.2;
   bool show_particles = false;    ///< the SPH particles instead of the carpet water (paper Fig. 7a against 7b)
   bool water = true;
   bool rain = true;
@@ -99,6 +103,8 @@ public:
   [[nodiscard]] double depth_top() const { return m_depth_top; }
   /// The speed colours' top [m/s] of the last frame drawn.
   [[nodiscard]] double speed_top() const { return m_speed_top; }
+  /// The rain streaks the last frame drew (after thinning, RenderOptions::rain_coverage).
+  [[nodiscard]] std::size_t drawn_drops() const { return m_drawn_drops; }
   /// The DEM cell under a pixel: the first valid cell whose drawn terrain the ray through normalised
   /// device coordinates (ndc_x, ndc_y), -1..1, meets, marched in steps of a quarter cell; false when
   /// the ray misses the terrain. aspect = width / height.
@@ -125,6 +131,7 @@ private:
   int m_stride = 1;
   double m_depth_top = 0;  ///< [m] the depth colours' top
   double m_speed_top = 0;  ///< [m/s] the speed colours' top
+  std::size_t m_drawn_drops = 0;
   std::unique_ptr<Gl> m_gl;
 };
 
