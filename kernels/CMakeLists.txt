@@ -3,6 +3,7 @@ add_library(rainflood_cuda STATIC
   rain_cuda_model.cu
   sph_cuda_solver.cu
   shallow_cuda_solver.cu
+  shallow_cuda_passes.cu
   carpet_cuda.cu
   device_hand_off.cu
   device_rates.cu

@@ -10,6 +10,7 @@
 
 #include "cuda_backend.hpp"
 #include "cuda_check.cuh"
+#include "grid_stride.cuh"
 #include "device_buffer.cuh"
 #include "device_resident.cuh"
 #include "physics/carpet_cell.hpp"
@@ -18,11 +19,6 @@
 namespace rainflood::cuda {
 namespace {
 
-constexpr int k_block = 256;
-unsigned blocks_for(std::int64_t n) { return static_cast<unsigned>(std::max<std::int64_t>(1, std::min<std::int64_t>((n + k_block - 1) / k_block, 65535 * 8))); }
-
-#define RAINFLOOD_GRID_STRIDE(i, n) \
-  for (std::int64_t i = static_cast<std::int64_t>(blockIdx.x) * blockDim.x + threadIdx.x; i < (n); i += static_cast<std::int64_t>(gridDim.x) * blockDim.x)
 
 __global__ void fill_bits_kernel(std::uint32_t* a, std::int64_t n, std::uint32_t v) {
   RAINFLOOD_GRID_STRIDE(i, n) a[i] = v;

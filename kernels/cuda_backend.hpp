@@ -21,10 +21,16 @@ struct DeviceInfo {
   int multiprocessors = 0;
   std::size_t memory_bytes = 0;
   std::size_t free_bytes = 0;
+  int index = 0, count = 0;    ///< this process's device, of the machine's
 };
 
-/// Device 0 of this machine (cached after the first call).
+/// This process's device (cached after the first call): device 0, or the one use_device_for_rank chose.
 DeviceInfo query_device();
+
+/// A rank per GPU: makes device (local_rank mod the machine's device count) this process's, before any
+/// other CUDA call. local_rank: the rank's number on its node (parallel::launcher_local_rank()).
+/// Returns the device's index, or -1 where there is none (then nothing changes).
+int use_device_for_rank(int local_rank);
 
 /// Device-to-device copy bandwidth [bytes read + written per second], `bytes` per copy.
 double measure_copy_bandwidth(std::size_t bytes, int repeats);
@@ -43,6 +49,10 @@ std::unique_ptr<sph::Solver> make_cuda_sph_solver(const terrain::Terrain& terrai
 /// The CUDA backend of the shallow-water SPH engine (the per-particle physics of
 /// physics/shallow_passes.hpp). Throws BackendUnavailable when no device is present.
 std::unique_ptr<shallow::Solver> make_cuda_shallow_solver(const terrain::Terrain& terrain, const shallow::ShallowConfig& config);
+
+/// The CPU solver's depth, force and kick-drift passes on this process's GPU (shallow/particle_passes.hpp),
+/// for a rank per GPU. Throws BackendUnavailable when no device is present.
+std::unique_ptr<shallow::ParticlePasses> make_cuda_particle_passes();
 
 /// The CUDA carpet: the same layout and per-leaf physics as carpet::CpuCarpet, bit for bit.
 std::unique_ptr<carpet::Carpet> make_cuda_carpet(const terrain::Terrain& terrain, const carpet::CarpetConfig& config,

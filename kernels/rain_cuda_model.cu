@@ -332,12 +332,16 @@ DeviceInfo query_device() {
       cudaGetLastError();  // clear the sticky error state
       return;
     }
+    int device = 0;
+    if (cudaGetDevice(&device) != cudaSuccess) device = 0;
     cudaDeviceProp prop{};
-    if (cudaGetDeviceProperties(&prop, 0) != cudaSuccess) {
-      info.why_unavailable = "cannot read the properties of device 0";
+    if (cudaGetDeviceProperties(&prop, device) != cudaSuccess) {
+      info.why_unavailable = "cannot read the properties of device " + std::to_string(device);
       return;
     }
     info.available = true;
+    info.index = device;
+    info.count = count;
     info.name = prop.name;
     info.compute_major = prop.major;
     info.compute_minor = prop.minor;
@@ -348,6 +352,20 @@ DeviceInfo query_device() {
     if (cudaMemGetInfo(&free_bytes, &total) == cudaSuccess) info.free_bytes = free_bytes;
   });
   return info;
+}
+
+int use_device_for_rank(int local_rank) {
+  int count = 0;
+  if (cudaGetDeviceCount(&count) != cudaSuccess || count == 0) {
+    cudaGetLastError();
+    return -1;
+  }
+  const int device = (local_rank < 0 ? 0 : local_rank) % count;
+  if (cudaSetDevice(device) != cudaSuccess) {
+    cudaGetLastError();
+    return -1;
+  }
+  return device;
 }
 
 std::unique_ptr<rain::RainModel> make_cuda_rain_model(rain::RainSetup setup, rain::Storm storm,

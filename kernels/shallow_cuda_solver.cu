@@ -24,6 +24,7 @@
 
 #include "cuda_backend.hpp"
 #include "cuda_check.cuh"
+#include "grid_stride.cuh"
 #include "device_buffer.cuh"
 #include "physics/ordered_float.hpp"
 #include "physics/shallow_passes.hpp"
@@ -38,12 +39,6 @@ using physics::VolumeTotal;
 using ull = unsigned long long;
 static_assert(sizeof(ull) == sizeof(VolumeCount));
 
-constexpr int k_block = 256;
-unsigned blocks_for(std::int64_t n) {
-  return static_cast<unsigned>(std::max<std::int64_t>(1, std::min<std::int64_t>((n + k_block - 1) / k_block, 65535 * 8)));
-}
-#define RAINFLOOD_GRID_STRIDE(i, n) \
-  for (std::int64_t i = blockIdx.x * static_cast<std::int64_t>(blockDim.x) + threadIdx.x; i < (n); i += gridDim.x * static_cast<std::int64_t>(blockDim.x))
 
 /// The step's statistics, on the device; the host reads them once per step.
 struct StepStats {

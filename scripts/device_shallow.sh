@@ -4,7 +4,8 @@
 # $OUT/device_shallow.tgz when the script ends.
 #
 # Usage: bash scripts/device_shallow.sh   (the device call carries gpu_inputs/, which git ignores)
-# Env: STAGES (default "tests sanitizers bench parity kettle dems big"), SHALLOW_INPUTS (the ESRI ASCII
+# Env: STAGES (default "tests sanitizers bench parity kettle dems big"; "ranks": a rank per GPU over
+#      Open MPI, all on this machine's GPUs), SHALLOW_INPUTS (the ESRI ASCII
 #      DEMs, default gpu_inputs/: made on a machine with GDAL by `gdal_translate -of AAIGrid`, the Eno
 #      DEM warped to UTM 17N at 10 m first: scripts/make_gpu_inputs.sh), DEVICE_BUILD_DIR, BIG_N (cells per side of the generated
 #      domain, default 4096), BIG_HOURS (its simulated hours, default 0.25), STAGE_TIMEOUT (s, default 400),
@@ -29,7 +30,9 @@ git -C "$root" rev-parse --short HEAD 2>/dev/null | tee "$out/commit.txt"
 # Warnings stay warnings here (g++ 13 there, 12 in CI): a new one must not cost the call; they are counted.
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DRAINFLOOD_WITH_GIS=OFF -DRAINFLOOD_WITH_CUDA=ON \
       > "$out/configure.log" 2>&1 || { tail -40 "$out/configure.log"; exit 1; }
-cmake --build "$build" -j "$(nproc)" --target shallow_gpu_tests shallow_bench shallow_dem_run > "$out/build.log" 2>&1 \
+targets=(shallow_gpu_tests shallow_bench shallow_dem_run)
+[[ " $stages " == *" ranks "* ]] && targets+=(parallel_tests parallel_bench)
+cmake --build "$build" -j "$(nproc)" --target "${targets[@]}" > "$out/build.log" 2>&1 \
   || { grep -E "error|Error" -A3 "$out/build.log" | head -60; exit 1; }
 echo "== build ok, $(grep -c 'warning' "$out/build.log") warning lines (build.log)"
 run_dem=("$build/tests/bench/shallow_dem_run" --rain-dt-s "$rain_dt")
@@ -59,7 +62,7 @@ for stage in $stages; do
   case $stage in
     tests)
       timeout "$(budget)" "$build/tests/shallow_gpu_tests" > "$out/shallow_gpu_tests.log" 2>&1
-      echo "== shallow_gpu_tests rc=$?"; grep -E "^\[  (PASSED|FAILED|SKIPPED) |^(first step|lake|Ritter|rain|Thacker|split)" "$out/shallow_gpu_tests.log" ;;
+      echo "== shallow_gpu_tests rc=$?"; grep -E "^\[  (PASSED|FAILED|SKIPPED) |^(first step|lake|Ritter|rain|Thacker|split|one step|300 steps)" "$out/shallow_gpu_tests.log" ;;
     sanitizers)
       timeout "$(budget)" compute-sanitizer --tool memcheck "$build/tests/shallow_gpu_tests" --gtest_filter='*FirstStep*:*Splitting*:*RainOnASlope*' \
         > "$out/memcheck_shallow.log" 2>&1
@@ -88,6 +91,21 @@ for stage in $stages; do
     big)
       with_memory "$out/generated_${BIG_N:-4096}_cuda.log" "${run_dem[@]}" --generate "${BIG_N:-4096}" --backend cuda \
         --end-hours "${BIG_HOURS:-0.25}" --every-s 60 ;;
+    ranks)
+      # A rank per GPU (issue 22): the decomposition tests on 1 and 2 ranks (two ranks share a GPU where
+      # there is one), then the basin's scaling with the passes on the GPU against the CPU threads.
+      grep -q "RAINFLOOD_HAS_MPI:INTERNAL=ON\|MPI_CXX_FOUND:BOOL=TRUE" "$build/CMakeCache.txt" || echo "== ranks: MPI not found by CMake"
+      export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+      for n in 1 2; do
+        OMP_NUM_THREADS=4 timeout "$(budget)" mpirun --oversubscribe --bind-to none -np $n "$build/tests/parallel_tests" \
+          --gtest_filter='*Passes*:*Valley*' > "$out/parallel_tests_$n.log" 2>&1
+        echo "== parallel_tests on $n rank(s) rc=$?"; grep -E "^\[  (PASSED|FAILED|SKIPPED) |cuda passes|rank\(s\)" "$out/parallel_tests_$n.log"
+      done
+      for n in 1 2; do
+        OMP_NUM_THREADS=$(( $(nproc) / n )) timeout "$(budget)" mpirun --oversubscribe --bind-to none -np $n "$build/tests/bench/parallel_bench" \
+          --gpu-passes --cols 1024 --rows 1024 --steps 20 > "$out/parallel_bench_gpu_$n.log" 2>&1
+        echo "== parallel_bench --gpu-passes on $n rank(s) rc=$?"; cat "$out/parallel_bench_gpu_$n.log"
+      done ;;
     *) echo "unknown stage $stage" ;;
   esac
 done

@@ -107,16 +107,18 @@ endif()
 
 # The shallow-water engine (src/shallow/): analytic cases, conservation, checkpoints.
 rainflood_test(shallow_tests SOURCES shallow/shallow_physics_test.cpp shallow/shallow_macdonald_test.cpp shallow/shallow_scenes.cpp
+               shallow/particle_passes_test.cpp shallow/mirror_passes.cpp
                sph/sph_scenes.cpp validation/esri_ascii.cpp LIBS rainflood_core)
 # Its CUDA backend against the CPU backend (skipped without a GPU).
-rainflood_test(shallow_gpu_tests SOURCES shallow/shallow_gpu_parity_test.cpp shallow/shallow_scenes.cpp sph/sph_scenes.cpp
+rainflood_test(shallow_gpu_tests SOURCES shallow/shallow_gpu_parity_test.cpp shallow/shallow_scenes.cpp shallow/mirror_passes.cpp sph/sph_scenes.cpp
                LIBS rainflood_backends)
 
 # The shallow-water engine over MPI ranks (issue 22): the same scenes on 1, 2 and 4 ranks against one
 # rank, bit for bit. Its own main (MPI_Init); under mpirun when the build has MPI, else on one rank.
-add_executable(parallel_tests parallel/decomposition_test.cpp shallow/shallow_scenes.cpp sph/sph_scenes.cpp)
+add_executable(parallel_tests parallel/decomposition_test.cpp shallow/shallow_scenes.cpp shallow/mirror_passes.cpp sph/sph_scenes.cpp)
 target_include_directories(parallel_tests PRIVATE ${CMAKE_CURRENT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
-target_link_libraries(parallel_tests PRIVATE rainflood_core GTest::gtest rainflood_warnings)
+# rainflood_backends: the CUDA passes of a rank per GPU, where the build has CUDA (skipped without a GPU).
+target_link_libraries(parallel_tests PRIVATE rainflood_core rainflood_backends GTest::gtest rainflood_warnings)
 if(RAINFLOOD_HAS_MPI)
   foreach(ranks 1 2 4)
     # --oversubscribe: more ranks than CI's 2 cores; one OpenMP thread each. CI runs as root.

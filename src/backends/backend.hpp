@@ -27,6 +27,10 @@ struct GpuStatus {
 };
 GpuStatus gpu_status();
 
+/// A rank per GPU: over several MPI ranks, rank k of a node takes its GPU k mod the node's GPUs. Call
+/// before anything else asks for a GPU (gpu_status, a backend). Without CUDA or a GPU, nothing.
+void use_gpu_of_rank(int local_rank);
+
 /// The rain model for `backend`. Auto takes the GPU when one is present and says which it took in
 /// `chosen` (e.g. "auto: cuda (NVIDIA H100 80GB HBM3)" or "auto: no GPU (...), using cpu-openmp").
 /// Cuda on a build or machine without one is a BackendUnavailable error.
@@ -38,7 +42,9 @@ std::unique_ptr<rain::RainModel> make_rain_model(Backend backend, rain::RainSetu
 std::unique_ptr<sph::Solver> make_sph_solver(Backend backend, const terrain::Terrain& terrain, const sph::SphConfig& config,
                                              std::string& chosen);
 
-/// The shallow-water engine's solver for `backend`, chosen as make_sph_solver chooses.
+/// The shallow-water engine's solver for `backend`, chosen as make_sph_solver chooses. Over several MPI
+/// ranks on the GPU: the CPU solver's decomposition with its depth, force and kick-drift passes on this
+/// rank's GPU (shallow/particle_passes.hpp).
 std::unique_ptr<shallow::Solver> make_shallow_solver(Backend backend, const terrain::Terrain& terrain,
                                                      const shallow::ShallowConfig& config, std::string& chosen);
 

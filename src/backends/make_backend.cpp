@@ -30,6 +30,14 @@ GpuStatus gpu_status() {
   return s;
 }
 
+void use_gpu_of_rank(int local_rank) {
+#if RAINFLOOD_HAS_CUDA
+  (void)cuda::use_device_for_rank(local_rank);
+#else
+  (void)local_rank;
+#endif
+}
+
 namespace {
 
 /// Whether `backend` runs on the GPU here; --backend cuda without one is a BackendUnavailable error.
@@ -82,8 +90,10 @@ std::unique_ptr<shallow::Solver> make_shallow_solver(Backend backend, const terr
   std::unique_ptr<shallow::Solver> solver;
   const std::shared_ptr<parallel::Comm> ranks = parallel::world();
 #if RAINFLOOD_HAS_CUDA
-  // The CUDA backend runs one rank; over several ranks each one steps its strip on its CPUs.
+  // One rank: the CUDA solver. Over several, each rank keeps its strip on the host (the halo, the
+  // migration, the merge) and runs the per-particle passes on its GPU.
   if (on_gpu && ranks->size() == 1) solver = cuda::make_cuda_shallow_solver(terrain, config);
+  if (on_gpu && ranks->size() > 1) solver = shallow::make_cpu_solver(terrain, config, ranks, cuda::make_cuda_particle_passes());
 #endif
   if (!solver) solver = shallow::make_cpu_solver(terrain, config, ranks);
   chosen = chosen_text(backend, gpu, on_gpu, solver->backend_name(), false);  // the rain already said why

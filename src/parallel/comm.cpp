@@ -64,6 +64,12 @@ int launcher_rank() {
   return -1;
 }
 
+int launcher_local_rank() {
+  for (const char* name : {"OMPI_COMM_WORLD_LOCAL_RANK", "MPI_LOCALRANKID", "SLURM_LOCALID", "PMI_LOCAL_RANK"})
+    if (const char* v = std::getenv(name)) return std::atoi(v);
+  return -1;
+}
+
 #if !RAINFLOOD_HAS_MPI
 bool mpi_built() { return false; }
 std::string mpi_library() { return ""; }

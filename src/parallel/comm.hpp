@@ -62,6 +62,9 @@ int launcher_ranks();
 /// This process's rank as the launcher numbered it (OMPI_COMM_WORLD_RANK, PMI_RANK, PMIX_RANK), or -1
 /// when no launcher started it.
 int launcher_rank();
+/// This process's rank among those of its node (OMPI_COMM_WORLD_LOCAL_RANK, MPI_LOCALRANKID,
+/// SLURM_LOCALID, PMI_LOCAL_RANK), or -1: the GPU it takes, a rank per GPU.
+int launcher_local_rank();
 
 /// Appends and reads plain values and arrays (the halo and migration messages, gathered states).
 class Writer {

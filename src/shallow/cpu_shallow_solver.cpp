@@ -15,6 +15,8 @@
 //      particles that cross them as outflow;
 //   5. merge the particles that crowd (a matching, as on the GPU), split those that spread too thin
 //      (volume exact, momentum kept); particles that crossed into another rank's rows move there.
+// Passes 2 to 4 may run on a GPU instead (ParticlePasses, a rank per GPU): the same functions on the
+// same sorted particles; everything else stays here.
 #include <omp.h>
 
 #include <algorithm>
@@ -25,6 +27,7 @@
 
 #include "parallel/comm.hpp"
 #include "physics/shallow_passes.hpp"
+#include "shallow/particle_passes.hpp"
 #include "shallow/shallow_solver.hpp"
 #include "shallow/strips.hpp"
 #include "sph/solver.hpp"
@@ -41,17 +44,20 @@ constexpr std::uint32_t k_no_particle = physics::k_no_shallow_particle;
 
 class CpuSolver final : public Solver {
 public:
-  CpuSolver(const terrain::Terrain& t, const ShallowConfig& c, std::shared_ptr<parallel::Comm> comm)
+  CpuSolver(const terrain::Terrain& t, const ShallowConfig& c, std::shared_ptr<parallel::Comm> comm,
+            std::unique_ptr<ParticlePasses> passes)
       : m_valid(t.valid), m_bed(sph::bed_elevations(t, 0.0)), m_manning(sph::manning_per_cell(t)), m_config(c),
         m_k(solver_constants(t, c)), m_p(m_k.params), m_comm(comm ? std::move(comm) : parallel::local_comm()),
-        m_strips(Strips::even(m_p.ny, m_comm->size())) {
+        m_strips(Strips::even(m_p.ny, m_comm->size())), m_passes(std::move(passes)) {
     m_near_nodata_wall = near_nodata_walls(m_valid, m_p.nodata_open, m_k.h_max, m_p.cell_dx, m_p.cell_dy);
     m_valid_in_row.assign(static_cast<std::size_t>(m_p.ny), 0);
     for (std::size_t c2 = 0; c2 < m_valid.size(); ++c2) m_valid_in_row[c2 / static_cast<std::size_t>(m_p.nx)] += m_valid.data[c2];
+    if (m_passes) m_passes->bind(terrain_view(), m_p);
   }
 
   [[nodiscard]] std::string backend_name() const override {
     std::string name = "cpu-openmp (" + std::to_string(omp_get_max_threads()) + " threads)";
+    if (m_passes) name = m_passes->name() + " + " + name;
     if (ranks() > 1) name += " x " + std::to_string(ranks()) + " MPI ranks";
     return name;
   }
@@ -528,8 +534,12 @@ private:
     const physics::ShallowNeighbours nb = neighbours();
     const physics::ShallowTerrainView t = terrain_view();
     const physics::ShallowPassParams pp = pass_params();  // h_hi = the cell size: 2h stays inside the cells searched
+    if (m_passes) {
+      m_passes->depth(p, nb, pp);
+    } else {
 #pragma omp parallel for schedule(dynamic, 256)
-    for (std::int64_t i = 0; i < n; ++i) physics::shallow_depth(p, nb, t, m_p, pp, i);
+      for (std::int64_t i = 0; i < n; ++i) physics::shallow_depth(p, nb, t, m_p, pp, i);
+    }
     m_h_top = m_comm->max(largest_h());
     // The largest h in each neighbour cell: a pair (i, j) interacts within h_i + h_j, so the force pass
     // skips the cells too far for any of their particles.
@@ -544,6 +554,10 @@ private:
     const physics::ShallowNeighbours nb = neighbours();
     const physics::ShallowTerrainView t = terrain_view();
     const physics::ShallowPassParams pp = pass_params();
+    if (m_passes) {
+      m_passes->force(p, nb, pp);
+      return;
+    }
 #pragma omp parallel for schedule(dynamic, 256)
     for (std::int64_t i = 0; i < n; ++i) physics::shallow_force(p, nb, t, m_p, pp, i);
   }
@@ -557,12 +571,17 @@ private:
     bool bad = false;
     const physics::ShallowParticlesView p = particles_view();
     const physics::ShallowTerrainView t = terrain_view();
+    m_not_finite.assign(static_cast<std::size_t>(n), 0);
+    if (m_passes) m_passes->kick_drift(p, dt, m_leaving.data(), m_not_finite.data());
 #pragma omp parallel for schedule(static) reduction(max : vmax, dmax) reduction(|| : bad)
     for (std::int64_t i = 0; i < n; ++i) {
-      const physics::ShallowMove move = physics::shallow_kick_drift(p, t, m_p, dt, i);
-      m_leaving[i] = move.leaving ? 1 : 0;
+      if (!m_passes) {
+        const physics::ShallowMove move = physics::shallow_kick_drift(p, t, m_p, dt, i);
+        m_leaving[i] = move.leaving ? 1 : 0;
+        m_not_finite[i] = move.finite ? 0 : 1;
+      }
       if (is_halo(static_cast<std::size_t>(i))) continue;
-      if (!move.finite) bad = true;
+      if (m_not_finite[i]) bad = true;
       vmax = std::max(vmax, std::sqrt(m_s.u[i] * m_s.u[i] + m_s.v[i] * m_s.v[i]));
       dmax = std::max(dmax, m_s.d[i]);
     }
@@ -771,13 +790,14 @@ private:
   const physics::ShallowParams m_p;  ///< m_k.params
   std::shared_ptr<parallel::Comm> m_comm;
   Strips m_strips;
+  std::unique_ptr<ParticlePasses> m_passes;  ///< passes 2 to 4 elsewhere (a GPU), or null: this rank's threads
   std::vector<int> m_valid_in_row;  ///< valid DEM cells per row (the strips' balance)
 
   Particles m_s;  ///< this rank's particles, and while a pass needs it, the halo after them or among them
   std::vector<float> m_area, m_eta, m_ax, m_ay;
   std::vector<int> m_halo_rank;            ///< per particle: -1 = this rank's, else the rank it is a copy of
   std::vector<std::uint32_t> m_halo_tag;   ///< per halo particle: its index on that rank
-  std::vector<std::uint8_t> m_leaving;
+  std::vector<std::uint8_t> m_leaving, m_not_finite;
   std::vector<std::uint32_t> m_partner, m_claim;
   std::vector<std::uint32_t> m_start, m_key, m_order;
   std::vector<unsigned char> m_tmp_bytes;
@@ -831,9 +851,10 @@ double cpu_bytes_per_particle() {
   return 6 * 4 + 8 + 4 * 4 + 8 + 8;
 }
 
-std::unique_ptr<Solver> make_cpu_solver(const terrain::Terrain& terrain, const ShallowConfig& config, std::shared_ptr<parallel::Comm> comm) {
+std::unique_ptr<Solver> make_cpu_solver(const terrain::Terrain& terrain, const ShallowConfig& config, std::shared_ptr<parallel::Comm> comm,
+                                        std::unique_ptr<ParticlePasses> passes) {
   validate(config);
-  return std::make_unique<CpuSolver>(terrain, config, std::move(comm));
+  return std::make_unique<CpuSolver>(terrain, config, std::move(comm), std::move(passes));
 }
 
 }  // namespace rainflood::shallow

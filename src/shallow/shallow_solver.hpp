@@ -12,6 +12,7 @@
 #include "physics/shallow_particle.hpp"
 #include "physics/volume_units.hpp"
 #include "scenario/scenario.hpp"
+#include "shallow/particle_passes.hpp"
 #include "sph/solver.hpp"
 #include "terrain/terrain.hpp"
 
@@ -173,7 +174,10 @@ double cpu_bytes_per_particle();
 /// comm: the ranks the domain is split over (nullptr: one rank). With several, every call is collective;
 /// particles() is this rank's, the maps, the counts and the volumes are every rank's, and a saved state
 /// holds every rank's particles (so it restores on any number of ranks).
+/// passes: where the depth, force and kick-drift passes run (shallow/particle_passes.hpp: a GPU); null =
+/// this process's OpenMP threads. The results are the same functions' on the same particles.
 std::unique_ptr<Solver> make_cpu_solver(const terrain::Terrain& terrain, const ShallowConfig& config,
-                                        std::shared_ptr<parallel::Comm> comm = nullptr);
+                                        std::shared_ptr<parallel::Comm> comm = nullptr,
+                                        std::unique_ptr<ParticlePasses> passes = nullptr);
 
 }  // namespace rainflood::shallow

@@ -28,4 +28,4 @@ target_link_libraries(shallow_dem_run PRIVATE rainflood_backends rainflood_warni
 # (`mpirun -np N parallel_bench`; without MPI it runs one rank).
 add_executable(parallel_bench parallel_bench.cpp ${PROJECT_SOURCE_DIR}/tests/shallow/shallow_scenes.cpp ${PROJECT_SOURCE_DIR}/tests/sph/sph_scenes.cpp)
 target_include_directories(parallel_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR})
-target_link_libraries(parallel_bench PRIVATE rainflood_core rainflood_warnings)
+target_link_libraries(parallel_bench PRIVATE rainflood_core rainflood_backends rainflood_warnings)

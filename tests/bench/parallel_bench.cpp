@@ -5,6 +5,10 @@
 // The scene: a lake 1 m deep over a bumpy bed of 1 m cells in a closed basin, sloshing from a tilted
 // start, so that particles cross the strips' edges. Strong scaling: the same basin on every rank count;
 // weak: the basin's rows grow with the ranks.
+//
+// --gpu-passes (a build with CUDA, on a GPU machine): every rank hands its depth, force and kick-drift
+// passes to its GPU (a rank per GPU, shallow/particle_passes.hpp); rank 0 then also times one rank
+// with its passes on the GPU against the same rank on its CPU threads.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -12,7 +16,11 @@
 #include <cstring>
 #include <string>
 
+#include "backends/backend.hpp"
 #include "parallel/comm.hpp"
+#if RAINFLOOD_HAS_CUDA
+#include "kernels/cuda_backend.hpp"
+#endif
 #include "shallow/shallow_scenes.hpp"
 #include "shallow/shallow_solver.hpp"
 
@@ -77,13 +85,17 @@ struct Result {
 
 /// `steps` steps of the basin `rows` x `cols` cells on `comm`; the times are this rank's, the slowest
 /// rank's wall (a step ends when the last rank ends it).
-Result run_basin(int cols, int rows, long steps, const std::shared_ptr<parallel::Comm>& comm) {
+Result run_basin(int cols, int rows, long steps, const std::shared_ptr<parallel::Comm>& comm, bool gpu_passes) {
   auto bed = [](double x, double y) { return 0.15 * std::sin(0.21 * x) * std::cos(0.17 * y); };
   const terrain::Terrain t = test_support::shaped_terrain(cols, rows, 1.0, bed);
   const double tilt = 0.3 / rows;
   shallow::Particles water = test_support::fill_to_surface(t, 1.0, [&](double, double y) { return 1.0 + tilt * (y - 0.5 * rows); });
   auto timed = std::make_shared<TimedComm>(comm);
-  auto s = shallow::make_cpu_solver(t, test_support::closed_config(), timed);
+  std::unique_ptr<shallow::ParticlePasses> passes;
+#if RAINFLOOD_HAS_CUDA
+  if (gpu_passes) passes = cuda::make_cuda_particle_passes();
+#endif
+  auto s = shallow::make_cpu_solver(t, test_support::closed_config(), timed, std::move(passes));
   s->add_particles(water);
   for (int k = 0; k < 5; ++k) (void)s->step(s->stable_dt());  // warm up
   timed->m_exchange_s = timed->m_reduce_s = timed->m_sent_bytes = 0;
@@ -107,18 +119,27 @@ int main(int argc, char** argv) {
   const auto world = parallel::world();
   int cols = 256, rows = 256;
   long steps = 40;
+  bool gpu_passes = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--cols" && i + 1 < argc) cols = std::atoi(argv[++i]);
+    if (a == "--gpu-passes") gpu_passes = true;
+    else if (a == "--cols" && i + 1 < argc) cols = std::atoi(argv[++i]);
     else if (a == "--rows" && i + 1 < argc) rows = std::atoi(argv[++i]);
     else if (a == "--steps" && i + 1 < argc) steps = std::atol(argv[++i]);
     else {
       if (world->rank() == 0)
-        std::fprintf(stderr, "parallel_bench: unknown argument '%s'; usage: mpirun -np N parallel_bench [--cols C] [--rows R] [--steps S]\n",
+        std::fprintf(stderr, "parallel_bench: unknown argument '%s'; usage: mpirun -np N parallel_bench [--cols C] [--rows R] [--steps S] "
+                     "[--gpu-passes]\n",
                      argv[i]);
       parallel::mpi_stop();
       return 2;
     }
+  }
+  if (world->size() > 1) backends::use_gpu_of_rank(parallel::launcher_local_rank());
+  if (gpu_passes && !backends::gpu_status().device_present) {
+    if (world->rank() == 0) std::fprintf(stderr, "parallel_bench: --gpu-passes: no GPU (%s)\n", backends::gpu_status().detail.c_str());
+    parallel::mpi_stop();
+    return 2;
   }
   const bool root = world->rank() == 0;
   const char* threads = std::getenv("OMP_NUM_THREADS");
@@ -126,13 +147,11 @@ int main(int argc, char** argv) {
     std::printf("parallel_bench: a lake 1 m deep sloshing in a closed basin of 1 m cells, %ld steps; %s, OpenMP threads per rank %s\n", steps,
                 world->describe().c_str(), threads ? threads : "(default)");
   // The baseline: rank 0 alone, the same process, before the others join (they wait in the first collective).
-  Result alone, alone_weak;
-  if (root) {
-    alone = run_basin(cols, rows, steps, parallel::local_comm());
-    alone_weak = alone;
-  }
-  const Result strong = run_basin(cols, rows, steps, world);
-  const Result weak = run_basin(cols, rows * world->size(), steps, world);
+  Result alone, alone_gpu;
+  if (root) alone = run_basin(cols, rows, steps, parallel::local_comm(), false);
+  if (root && gpu_passes) alone_gpu = run_basin(cols, rows, steps, parallel::local_comm(), true);
+  const Result strong = run_basin(cols, rows, steps, world, gpu_passes);
+  const Result weak = run_basin(cols, rows * world->size(), steps, world, gpu_passes);
   if (root) {
     auto line = [&](const char* what, const Result& r, const Result& base, double ideal) {
       const double per_step_ms = 1e3 * r.wall_s / static_cast<double>(r.steps);
@@ -144,8 +163,11 @@ int main(int argc, char** argv) {
     std::printf("%-8s %15s %9s %10s %10s %9s %9s | %7s %7s %10s | %s\n", "run", "cells", "particles", "part-st/s", "ms/step", "halo ms",
                 "reduce ms", "halo %", "reduce%", "B sent/st", "speed-up against 1 rank (rank 0's share)");
     line("1 rank", alone, alone, 1);
+    if (gpu_passes) line("1 r, gpu", alone_gpu, alone, 0);
     line("strong", strong, alone, world->size());
-    line("weak", weak, alone_weak, world->size());
+    line("weak", weak, alone, world->size());
+    if (gpu_passes)
+      std::printf("(with --gpu-passes the ranks' passes ran on the GPU; \"1 r, gpu\" is rank 0 alone with them, against its CPU threads)\n");
   }
   parallel::mpi_stop();
   return 0;

@@ -13,8 +13,13 @@
 #include "pipeline/flow_engine.hpp"
 #include "rain/rain_model.hpp"
 #include "rain/rain_setup.hpp"
+#include "shallow/mirror_passes.hpp"
 #include "shallow/shallow_scenes.hpp"
 #include "shallow/shallow_solver.hpp"
+#if RAINFLOOD_HAS_CUDA
+#include "backends/backend.hpp"
+#include "kernels/cuda_backend.hpp"
+#endif
 
 namespace rainflood {
 namespace {
@@ -95,12 +100,15 @@ struct Scene {
   shallow::Particles water;
   /// Rain as mass before step k, or an empty grid.
   std::function<core::Grid<VolumeCount>(long)> rain_before;
+  /// Where the solver's depth, force and kick-drift passes run (a GPU, through host buffers); empty:
+  /// the solver's own threads.
+  std::function<std::unique_ptr<shallow::ParticlePasses>()> passes;
 };
 
 /// Runs `steps` steps of the scene on `comm`'s ranks, at the stable step (at most max_dt), or until
 /// t_end [s].
 Outcome run_scene(const Scene& sc, const std::shared_ptr<parallel::Comm>& comm, long steps, double max_dt, double t_end) {
-  auto s = shallow::make_cpu_solver(sc.terrain, sc.config, comm);
+  auto s = shallow::make_cpu_solver(sc.terrain, sc.config, comm, sc.passes ? sc.passes() : nullptr);
   s->add_particles(sc.water);
   for (long k = 0; k < steps && s->time() < t_end - 1e-9; ++k) {
     if (sc.rain_before) {
@@ -115,13 +123,15 @@ Outcome run_scene(const Scene& sc, const std::shared_ptr<parallel::Comm>& comm, 
   return outcome_of(*s);
 }
 
-/// Runs the scene on this run's ranks and, on rank 0, on one rank; rank 0 asserts they are the same.
-void expect_same_on_every_rank_count(const Scene& sc, long steps, double max_dt, double t_end, Outcome* ranks_out = nullptr) {
+/// Runs the scene on this run's ranks and, on rank 0, on one rank (`alone`, or the same scene); rank 0
+/// asserts they are the same.
+void expect_same_on_every_rank_count(const Scene& sc, long steps, double max_dt, double t_end, Outcome* ranks_out = nullptr,
+                                     const Scene* alone = nullptr) {
   const std::shared_ptr<parallel::Comm> world = parallel::world();
   const Outcome many = run_scene(sc, world, steps, max_dt, t_end);
   if (ranks_out) *ranks_out = many;
   if (world->rank() != 0) return;
-  const Outcome one = run_scene(sc, parallel::local_comm(), steps, max_dt, t_end);
+  const Outcome one = run_scene(alone ? *alone : sc, parallel::local_comm(), steps, max_dt, t_end);
   std::printf("%d rank(s): %lld particles, %lld splits, %lld merges, held %.6f m3, outflow %.6f m3\n", world->size(),
               static_cast<long long>(many.count), static_cast<long long>(many.splits), static_cast<long long>(many.merges),
               physics::to_m3(many.held), physics::to_m3(many.outflow));
@@ -132,7 +142,7 @@ TEST(Decomposition, ADamBreakAlongTheStripsIsTheOneRankRunBitForBit) {
   // Ritter's dam break (tests/shallow: RitterOnADryBed) turned to run along y, across the strips' edges:
   // a channel 4 m x 200 m of 0.5 m cells, 1 m of water behind y = 90 m, for 8 s.
   const double h0 = 1.0, dam = 90.0, t_end = 8.0, g = 9.81;
-  Scene sc{shaped_terrain(8, 400, 0.5, [](double, double) { return 0.0; }), closed_config(), {}, {}};
+  Scene sc{shaped_terrain(8, 400, 0.5, [](double, double) { return 0.0; }), closed_config(), {}, {}, {}};
   sc.water = fill_to_surface(sc.terrain, 0.5, [&](double, double y) { return y < dam ? h0 : 0.0; });
   Outcome many;
   expect_same_on_every_rank_count(sc, 100000, 1.0, t_end, &many);
@@ -164,10 +174,10 @@ double valley_bed(double x, double y) {
   return along + across + pond;
 }
 
-TEST(Decomposition, RainOnAValleyWithAnOutletIsTheOneRankRunBitForBit) {
-  // The valley with open edges, Manning friction, splitting and merging at the 1 m resolution; 1 mm of
-  // rain on every cell every 5 steps, and a point inflow's worth on one cell.
-  Scene sc{shaped_terrain(24, 48, 1.0, valley_bed), shallow::ShallowConfig{}, {}, {}};
+/// The valley with open edges, Manning friction, splitting and merging at the 1 m resolution; 1 mm of
+/// rain on every cell every 5 steps, and a point inflow's worth on one cell.
+Scene rained_valley_scene() {
+  Scene sc{shaped_terrain(24, 48, 1.0, valley_bed), shallow::ShallowConfig{}, {}, {}, {}};
   sc.config.edges_open = true;
   const auto nx = sc.terrain.nx(), ny = sc.terrain.ny();
   sc.rain_before = [nx, ny](long k) {
@@ -176,6 +186,12 @@ TEST(Decomposition, RainOnAValleyWithAnOutletIsTheOneRankRunBitForBit) {
     g.at(12, 4) += static_cast<VolumeCount>(0.05 / physics::k_volume_unit_m3);
     return g;
   };
+  return sc;
+}
+
+TEST(Decomposition, RainOnAValleyWithAnOutletIsTheOneRankRunBitForBit) {
+  const Scene sc = rained_valley_scene();
+  const auto nx = sc.terrain.nx(), ny = sc.terrain.ny();
   Outcome many;
   expect_same_on_every_rank_count(sc, 400, 0.5, 1e30, &many);
   // The balance on every rank: what came in is held or went out, to the count.
@@ -186,8 +202,44 @@ TEST(Decomposition, RainOnAValleyWithAnOutletIsTheOneRankRunBitForBit) {
   EXPECT_GT(many.merges + many.splits, 0) << "the resolution was kept at the strips' edges too";
 }
 
+TEST(Decomposition, PassesThroughHostBuffersOnEveryRankAreTheOneRankRunBitForBit) {
+  // A rank per GPU keeps its particles, halo and merge on the host and hands the depth, force and
+  // kick-drift passes to its device; here each rank hands them to the host mirror of a device
+  // (tests/shallow/mirror_passes.hpp), which keeps its own copies between the passes. The valley on
+  // these ranks equals one rank's plain run, bit for bit.
+  Scene sc = rained_valley_scene();
+  const Scene plain = sc;
+  sc.passes = [] { return test_support::make_mirror_passes(); };
+  expect_same_on_every_rank_count(sc, 400, 0.5, 1e30, nullptr, &plain);
+}
+
+#if RAINFLOOD_HAS_CUDA
+TEST(Decomposition, PassesOnEachRanksGpuAreTheOneRankRunBitForBit) {
+  // The same with the CUDA passes (kernels/shallow_cuda_passes.cu), every rank on its GPU of the node
+  // (or all on one): these ranks against one GPU rank, bit for bit, and against the CPU passes: the
+  // same water to the count and the particles close.
+  if (!backends::gpu_status().device_present) GTEST_SKIP() << "no GPU: " << backends::gpu_status().detail;
+  Scene sc = rained_valley_scene();
+  const Scene plain = sc;
+  sc.passes = [] { return cuda::make_cuda_particle_passes(); };
+  Outcome many;
+  expect_same_on_every_rank_count(sc, 400, 0.5, 1e30, &many);
+  if (parallel::world()->rank() != 0) return;
+  const Outcome cpu = run_scene(plain, parallel::local_comm(), 400, 0.5, 1e30);
+  EXPECT_EQ(many.held + many.outflow, cpu.held + cpu.outflow) << "the water in and out, to the count";
+  double depth_diff = 0, depth_top = 0;
+  for (std::size_t c = 0; c < cpu.depth.size(); ++c) {
+    depth_diff = std::max(depth_diff, static_cast<double>(std::fabs(many.depth.data[c] - cpu.depth.data[c])));
+    depth_top = std::max(depth_top, static_cast<double>(cpu.depth.data[c]));
+  }
+  std::printf("cuda passes against cpu passes after 400 steps: %lld vs %lld particles, depth maps within %.3g m (deepest %.3g m)\n",
+              static_cast<long long>(many.count), static_cast<long long>(cpu.count), depth_diff, depth_top);
+  EXPECT_LT(depth_diff, 0.05 * depth_top);
+}
+#endif
+
 TEST(Decomposition, AStateSavedOnTheseRanksContinuesOnOneRankBitForBit) {
-  Scene sc{shaped_terrain(8, 400, 0.5, [](double, double) { return 0.0; }), closed_config(), {}, {}};
+  Scene sc{shaped_terrain(8, 400, 0.5, [](double, double) { return 0.0; }), closed_config(), {}, {}, {}};
   sc.water = fill_to_surface(sc.terrain, 0.5, [](double, double y) { return y < 90.0 ? 1.0 : 0.0; });
   const std::shared_ptr<parallel::Comm> world = parallel::world();
   auto s = shallow::make_cpu_solver(sc.terrain, sc.config, world);
@@ -303,6 +355,10 @@ TEST(Decomposition, RainSplitOverTheRanksIsTheOneRankRunBitForBit) {
 
 int main(int argc, char** argv) {
   rainflood::parallel::mpi_start(&argc, &argv);
+#if RAINFLOOD_HAS_CUDA
+  // A rank per GPU, as `rainflood run` chooses it.
+  rainflood::backends::use_gpu_of_rank(rainflood::parallel::launcher_local_rank());
+#endif
   ::testing::InitGoogleTest(&argc, argv);
   // Only rank 0 prints the results; the others' failures still fail the run through their exit code.
   if (rainflood::parallel::world()->rank() != 0) {

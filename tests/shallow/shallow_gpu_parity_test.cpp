@@ -11,6 +11,10 @@
 #include <cstdio>
 
 #include "backends/backend.hpp"
+#if RAINFLOOD_HAS_CUDA
+#include "kernels/cuda_backend.hpp"
+#endif
+#include "shallow/mirror_passes.hpp"
 #include "shallow/shallow_scenes.hpp"
 
 using namespace rainflood;
@@ -289,3 +293,35 @@ TEST(ShallowGpuParity, SplittingAndMergingKeepVolumeAndMomentum) {
   EXPECT_NEAR(mx1, mx0, 1e-4 * std::fabs(mx0));
   EXPECT_NEAR(my1, my0, 1e-4 * std::fabs(my0));
 }
+
+// --- a rank per GPU: the CPU solver with its depth, force and kick-drift passes on the GPU ----------
+#if RAINFLOOD_HAS_CUDA
+TEST(CudaParticlePasses, StepTheCpuSolversParticlesAsItsOwnThreadsDo) {
+  // The passes are the same functions on the same sorted particles, without fused multiply-adds: the
+  // first step is the CPU's to float rounding (cbrtf in the friction is the one function that may round
+  // apart); after 300 steps with rain, splits, merges and outflow the water is the CPU's to the count,
+  // and two GPU runs are the same to the bit.
+  if (!backends::gpu_status().device_present) GTEST_SKIP() << "no GPU: " << backends::gpu_status().detail;
+  const shallow::SolverState cpu1 = test_support::run_open_slope(nullptr, 1);
+  const shallow::SolverState gpu1 = test_support::run_open_slope(cuda::make_cuda_particle_passes(), 1);
+  ASSERT_EQ(cpu1.particles.size(), gpu1.particles.size());
+  double dx = 0, du = 0;
+  for (std::size_t i = 0; i < cpu1.particles.size(); ++i) {
+    dx = std::max({dx, std::fabs(double(cpu1.particles.x[i]) - gpu1.particles.x[i]), std::fabs(double(cpu1.particles.y[i]) - gpu1.particles.y[i])});
+    du = std::max({du, std::fabs(double(cpu1.particles.u[i]) - gpu1.particles.u[i]), std::fabs(double(cpu1.particles.v[i]) - gpu1.particles.v[i])});
+  }
+  std::printf("one step, cuda passes against the cpu's: positions within %.3g m, velocities within %.3g m/s\n", dx, du);
+  EXPECT_LT(dx, 1e-5);
+  EXPECT_LT(du, 1e-4);
+  const shallow::SolverState cpu = test_support::run_open_slope(nullptr, 300);
+  const shallow::SolverState gpu = test_support::run_open_slope(cuda::make_cuda_particle_passes(), 300);
+  const shallow::SolverState again = test_support::run_open_slope(cuda::make_cuda_particle_passes(), 300);
+  std::printf("300 steps: cpu %zu particles, %.4f m3 out; cuda passes %zu particles, %.4f m3 out\n", cpu.particles.size(),
+              physics::to_m3(cpu.outflow), gpu.particles.size(), physics::to_m3(gpu.outflow));
+  EXPECT_EQ(cpu.particles.total_volume() + cpu.outflow, gpu.particles.total_volume() + gpu.outflow) << "the water, to the count";
+  EXPECT_NEAR(physics::to_m3(gpu.outflow), physics::to_m3(cpu.outflow), 0.02 * physics::to_m3(cpu.outflow));
+  EXPECT_EQ(gpu.particles.x, again.particles.x);
+  EXPECT_EQ(gpu.particles.u, again.particles.u);
+  EXPECT_EQ(gpu.particles.volume, again.particles.volume);
+}
+#endif
