@@ -109,8 +109,10 @@ TEST(ShallowGpuParity, ALakeAtRestStaysAsNearRestAsOnTheCpu) {
   cpu->add_particles(scene.water);
   gpu->add_particles(scene.water);
   const physics::VolumeTotal start = cpu->held();
-  run_until(*cpu, 600.0);
-  run_until(*gpu, 600.0);
+  // An hour, as ShallowLake.AtRestOverABumpyBedWithAnIslandStaysAtRest runs the CPU: at 600 s neither backend has
+  // settled (the first run on a GPU, an H200 on 2026-12-19, found 0.022 m/s on the CPU, 0.065 on the GPU).
+  run_until(*cpu, 3600.0);
+  run_until(*gpu, 3600.0);
   auto largest_speed = [](shallow::Solver& s) {
     double v = 0;
     const auto& p = s.particles();
@@ -119,11 +121,12 @@ TEST(ShallowGpuParity, ALakeAtRestStaysAsNearRestAsOnTheCpu) {
   };
   const double vc = largest_speed(*cpu), vg = largest_speed(*gpu);
   const MapDifference m = compare(cpu->depth_map(), gpu->depth_map());
-  std::printf("lake at rest, 600 s: largest speed CPU %.4f, GPU %.4f m/s; depth maps differ by %.3g (L1) and %.3g m at most\n", vc, vg,
+  std::printf("lake at rest, 3600 s: largest speed CPU %.4f, GPU %.4f m/s; depth maps differ by %.3g (L1) and %.3g m at most\n", vc, vg,
               m.relative_l1, m.largest);
   EXPECT_EQ(gpu->held(), start);
   EXPECT_EQ(gpu->outflow(), physics::VolumeTotal{0});
   EXPECT_EQ(gpu->particles().total_volume(), start);
+  EXPECT_LT(vc, 0.01) << "SHALLOW.md's goal, on the CPU";
   EXPECT_LT(vg, 0.01) << "SHALLOW.md's goal, as on the CPU";
   EXPECT_LT(m.relative_l1, 0.02);
 }
