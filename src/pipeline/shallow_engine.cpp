@@ -46,7 +46,7 @@ public:
     if (m_rain->setup().split()) {
       if (!ranks || ranks->size() < 2)
         throw Error("shallow engine: the rain steps a share of the drops, and no ranks were given to merge the shares");
-      m_rain_ranks = std::make_unique<rain::RainOverRanks>(std::move(ranks));
+      m_rain_ranks = std::make_unique<rain::RainOverRanks>(std::move(ranks), *m_rain);
     }
     for (const auto& s : m_inflows) m_inflow_cells.push_back(source_cells(s, terrain));
     m_inflow_booked.assign(m_inflows.size(), 0);

@@ -19,11 +19,11 @@ std::vector<T> slice(const std::vector<T>& v, std::int64_t lo, std::int64_t n) {
 
 }  // namespace
 
-RainOverRanks::RainOverRanks(std::shared_ptr<parallel::Comm> comm) : m_comm(std::move(comm)) {}
+RainOverRanks::RainOverRanks(std::shared_ptr<parallel::Comm> comm, RainModel& rain)
+    : m_comm(std::move(comm)), m_merged(zero_like(rain.read_matrix())) {}
 
 void RainOverRanks::merge(RainModel& rain) {
   const PrecipitationMatrix now = rain.read_matrix();
-  if (m_merged.volume.size() != now.volume.size()) m_merged = zero_like(now);
   // This rank's hits since the last merge, as (cell, volume, hits) for the cells that changed.
   std::vector<std::uint64_t> cells;
   std::vector<physics::VolumeCount> volume;
@@ -65,7 +65,6 @@ void RainOverRanks::settle(RainModel& rain) { m_merged = rain.read_matrix(); }
 RainTotals RainOverRanks::totals(RainModel& rain) {
   const RainTotals mine = rain.totals();
   const PrecipitationMatrix now = rain.read_matrix();
-  if (m_merged.volume.size() != now.volume.size()) m_merged = zero_like(now);
   physics::VolumeTotal merged_volume = 0, merged_hits = 0, hits_now = 0;
   for (std::size_t c = 0; c < now.volume.size(); ++c) {
     merged_volume += m_merged.volume.data[c];

@@ -17,7 +17,8 @@ namespace rainflood::rain {
 class RainOverRanks {
 public:
   /// @param comm the ranks; the rain model each rank passes in steps its share of the drops
-  explicit RainOverRanks(std::shared_ptr<parallel::Comm> comm);
+  /// @param rain this rank's model, before its first step (its matrix, all zero, is the first merged one)
+  RainOverRanks(std::shared_ptr<parallel::Comm> comm, RainModel& rain);
 
   /// Adds every rank's hits since the last merge (or settle) to every rank's matrix.
   void merge(RainModel& rain);
