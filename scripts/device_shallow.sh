@@ -5,7 +5,8 @@
 #
 # Usage: bash scripts/device_shallow.sh   (the device call carries gpu_inputs/, which git ignores)
 # Env: STAGES (default "tests sanitizers bench parity kettle dems big"; "ranks": a rank per GPU over
-#      Open MPI, all on this machine's GPUs), SHALLOW_INPUTS (the ESRI ASCII
+#      Open MPI, the decomposition tests and parallel_bench --gpu-passes; "kettle_ranks": the kettle storm
+#      on each rank count, a rank per GPU), RANKS (the rank counts of those stages, default "1 2"), SHALLOW_INPUTS (the ESRI ASCII
 #      DEMs, default gpu_inputs/: made on a machine with GDAL by `gdal_translate -of AAIGrid`, the Eno
 #      DEM warped to UTM 17N at 10 m first: scripts/make_gpu_inputs.sh), DEVICE_BUILD_DIR, BIG_N (cells per side of the generated
 #      domain, default 4096), BIG_HOURS (its simulated hours, default 0.25), STAGE_TIMEOUT (s, default 400),
@@ -32,6 +33,8 @@ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DRAINFLOOD_WIT
       > "$out/configure.log" 2>&1 || { tail -40 "$out/configure.log"; exit 1; }
 targets=(shallow_gpu_tests shallow_bench shallow_dem_run)
 [[ " $stages " == *" ranks "* ]] && targets+=(parallel_tests parallel_bench)
+rank_counts=${RANKS:-"1 2"}
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
 cmake --build "$build" -j "$(nproc)" --target "${targets[@]}" > "$out/build.log" 2>&1 \
   || { grep -E "error|Error" -A3 "$out/build.log" | head -60; exit 1; }
 echo "== build ok, $(grep -c 'warning' "$out/build.log") warning lines (build.log)"
@@ -94,17 +97,22 @@ for stage in $stages; do
     ranks)
       # A rank per GPU (issue 22): the decomposition tests on 1 and 2 ranks (two ranks share a GPU where
       # there is one), then the basin's scaling with the passes on the GPU against the CPU threads.
-      grep -q "RAINFLOOD_HAS_MPI:INTERNAL=ON\|MPI_CXX_FOUND:BOOL=TRUE" "$build/CMakeCache.txt" || echo "== ranks: MPI not found by CMake"
-      export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
-      for n in 1 2; do
+      for n in $rank_counts; do
         OMP_NUM_THREADS=4 timeout "$(budget)" mpirun --oversubscribe --bind-to none -np $n "$build/tests/parallel_tests" \
           --gtest_filter='*Passes*:*Valley*' > "$out/parallel_tests_$n.log" 2>&1
         echo "== parallel_tests on $n rank(s) rc=$?"; grep -E "^\[  (PASSED|FAILED|SKIPPED) |cuda passes|rank\(s\)" "$out/parallel_tests_$n.log"
       done
-      for n in 1 2; do
+      for n in $rank_counts; do
         OMP_NUM_THREADS=$(( $(nproc) / n )) timeout "$(budget)" mpirun --oversubscribe --bind-to none -np $n "$build/tests/bench/parallel_bench" \
           --gpu-passes --cols 1024 --rows 1024 --steps 20 > "$out/parallel_bench_gpu_$n.log" 2>&1
         echo "== parallel_bench --gpu-passes on $n rank(s) rc=$?"; cat "$out/parallel_bench_gpu_$n.log"
+      done ;;
+    kettle_ranks)
+      # The kettle storm on each rank count, a rank per GPU (strong scaling against one GPU rank and, in
+      # the kettle stage, the one-rank CUDA solver).
+      for n in $rank_counts; do
+        OMP_NUM_THREADS=$(( $(nproc) / n )) with_memory "$out/kettle_ranks_$n.log" mpirun --oversubscribe --bind-to none -np $n \
+          "${run_dem[@]}" "$inputs/minnesota_kettle_lidar_1m.asc" --backend cuda --every-s 1800 --out "$out/kettle_ranks_$n.asc"
       done ;;
     *) echo "unknown stage $stage" ;;
   esac

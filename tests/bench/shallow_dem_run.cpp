@@ -11,6 +11,9 @@
 //
 // Prints the particle count and the water balance every --every-s simulated seconds, then the wall
 // time, the peak host memory and the final depth's wet area (> 5 cm); writes the final depth map.
+//
+// Under mpirun (`mpirun -np N shallow_dem_run ...`) the flow and the drops are split over the ranks, a
+// rank per GPU with --backend cuda (docs/parallel.md); rank 0 prints, its own host memory, and writes.
 #include <sys/resource.h>
 
 #include <chrono>
@@ -22,6 +25,7 @@
 
 #include "backends/backend.hpp"
 #include "core/error.hpp"
+#include "parallel/comm.hpp"
 #include "pipeline/flow_engine.hpp"
 #include "rain/rain_setup.hpp"
 #include "scenario/scenario.hpp"
@@ -121,16 +125,22 @@ int run(const Options& o) {
   storm.uniform = rain::Hyetograph::constant(o.rain_mm_h, 0.0, o.rain_hours * 3600.0);
   const rain::RainConfig rc = rain::config_of(sc);
   std::string rain_backend, flow_backend;
-  auto rain_model = backends::make_rain_model(backend, rain::make_rain_setup(t, rc, rain::RainArea{}), storm, terrain::dry_surface(t),
-                                              static_cast<float>(t.dx), static_cast<float>(t.dy), rain_backend);
+  // Over MPI ranks (`mpirun -np N shallow_dem_run ...`, a rank per GPU): each rank steps its share of
+  // the drops and its strip of the flow, and rank 0 prints and writes.
+  const std::shared_ptr<parallel::Comm> world = parallel::world();
+  rain::RainSetup setup = rain::make_rain_setup(t, rc, rain::RainArea{});
+  if (world->size() > 1) setup = rain::share_of_drops(setup, world->rank(), world->size());
+  auto rain_model = backends::make_rain_model(backend, std::move(setup), storm, terrain::dry_surface(t), static_cast<float>(t.dx),
+                                              static_cast<float>(t.dy), rain_backend);
   shallow::ShallowConfig c = shallow::config_of(sc);
   c.manning_n = o.manning_n;
   c.edges_open = false;  // the peers' scenario: closed edges and nodata
   c.nodata_open = false;
   auto solver = backends::make_shallow_solver(backend, t, c, flow_backend);
-  auto engine = pipeline::make_shallow_engine(t, std::move(rain_model), std::move(solver), {});
-  std::printf("dem %s: %d x %d cells of %.4g m; rain %s; flow %s\n", o.generate > 0 ? "(generated)" : o.dem.c_str(), t.nx(), t.ny(), t.dx, rain_backend.c_str(),
-              flow_backend.c_str());
+  auto engine = pipeline::make_shallow_engine(t, std::move(rain_model), std::move(solver), {}, world);
+  if (world->rank() > 0 && !std::freopen("/dev/null", "w", stdout)) return 2;
+  std::printf("dem %s: %d x %d cells of %.4g m; rain %s; flow %s; %s\n", o.generate > 0 ? "(generated)" : o.dem.c_str(), t.nx(), t.ny(), t.dx,
+              rain_backend.c_str(), flow_backend.c_str(), world->describe().c_str());
   std::printf("storm %.4g mm/h for %.4g h, %.4g h simulated, n = %.4g, closed\n", o.rain_mm_h, o.rain_hours, o.end_hours, o.manning_n);
 
   const double end = o.end_hours * 3600.0, rain_dt = o.rain_dt_s > 0 ? o.rain_dt_s : sc.rain_dt_s;
@@ -172,17 +182,22 @@ int run(const Options& o) {
   std::printf("water: held %.6g m3 (depth map %.6g m3), outflow %.6g m3, balance error %.3g m3; wet > 5 cm %.0f m2; deepest %.3f m; "
               "peak host RSS %.0f MiB\n",
               physics::to_m3(b.held), held_map, physics::to_m3(b.outflow), b.error_m3(), wet_m2, deepest, static_cast<double>(ru.ru_maxrss) / 1024.0);
-  if (!o.out.empty()) write_ascii(o.out, dem, depth, t);
+  if (!o.out.empty() && world->rank() == 0) write_ascii(o.out, dem, depth, t);
   return b.closes() ? 0 : 1;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  parallel::mpi_start(&argc, &argv);
+  if (parallel::world()->size() > 1) backends::use_gpu_of_rank(parallel::launcher_local_rank());
+  int rc = 2;
   try {
-    return run(parse(argc, argv));
+    rc = run(parse(argc, argv));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "shallow_dem_run: %s\n", e.what());
-    return 2;
+    if (parallel::world()->size() > 1) parallel::world()->abort_all("", 2);
   }
+  parallel::mpi_stop();
+  return rc;
 }
