@@ -5,6 +5,9 @@ both are wet, RMSE and the largest difference against LISFLOOD-FP, and the volum
 through GDAL's own command-line tool (gdal_translate to an ESRI ASCII grid), as a GIS user's client would.
 
 Usage: score_against_peers.py RUN_DIR PEERS_DEM_DIR DEM.tif
+       score_against_peers.py FINAL_DEPTH.asc PEERS_DEM_DIR DEM.tif
+The second form scores a final depth map alone, on the DEM's grid: what the GPU machine's
+`shallow_dem_run --out` writes (it has no GDAL); the volume and times then come from its log.
 """
 import json
 import os
@@ -38,7 +41,8 @@ def csi(a, b, thr=0.05):
 
 def main():
     run, peers, dem_path = sys.argv[1:4]
-    ours = np.nan_to_num(read(os.path.join(run, "final_depth.tif")), nan=0.0)
+    depth_only = run.endswith(".asc")
+    ours = np.nan_to_num(read(run if depth_only else os.path.join(run, "final_depth.tif")), nan=0.0)
     ours[ours < 0] = 0
     dem = read(dem_path)
     out = {}
@@ -51,11 +55,14 @@ def main():
         out[name] = {"csi": c, "hit": hit, "rainflood_only": only_ours, "peer_only": only_ref,
                      "level_error_m": level, "rmse_m": float(np.sqrt(np.mean((ours - ref) ** 2))),
                      "largest_difference_m": float(np.max(np.abs(ours - ref)))}
+    out["valid_cells"] = int(np.sum(np.isfinite(dem)))
+    if depth_only:
+        print(json.dumps(out, indent=2))
+        return
     summary = json.load(open(os.path.join(run, "summary.json")))
     out["volume_m3"] = summary["volume_m3"]
     out["wall_time_s"] = summary["wall_time_s"]
     out["simulated_time_s"] = summary["simulated_time_s"]
-    out["valid_cells"] = int(np.sum(np.isfinite(dem)))
     print(json.dumps(out, indent=2))
 
 
