@@ -73,7 +73,9 @@ def same(a_out, b_out, what):
 
 shutil.rmtree(work, ignore_errors=True)
 os.makedirs(work)
-short = ["--set", "run.end_hours=0.1", "--set", "run.output_every_s=120"]
+# The CPU backend: bit for bit over any rank count. (On a GPU machine one rank would run the CUDA
+# solver and several the CPU solver with their passes on the GPU, which agree to a tolerance.)
+short = ["--set", "run.end_hours=0.1", "--set", "run.output_every_s=120", "--set", "run.backend=cpu"]
 outs = {}
 for ranks in (1, 2, 4):
     outs[ranks] = os.path.join(work, f"ranks{ranks}")
@@ -88,7 +90,7 @@ same(outs[1], outs[2], "2 ranks against 1")
 same(outs[1], outs[4], "4 ranks against 1")
 
 # A rank killed: the run stops, the last checkpoint stays valid, and --resume finishes it.
-longer = ["--set", "run.end_hours=0.2", "--set", "run.output_every_s=60"]
+longer = ["--set", "run.end_hours=0.2", "--set", "run.output_every_s=60", "--set", "run.backend=cpu"]
 straight = os.path.join(work, "straight")
 run(1, straight, *longer)
 killed = os.path.join(work, "killed")
