@@ -75,7 +75,7 @@ int main(int argc, char** argv) {
               << " the launcher asked for\n";
   }
   // A rank per GPU: chosen before anything asks for one.
-  if (parallel::world()->size() > 1) backends::use_gpu_of_rank(parallel::launcher_local_rank());
+  backends::use_gpu_of_this_rank();
   if (parallel::world()->rank() > 0) {
     g_own_stderr = fdopen(dup(fileno(stderr)), "w");
     if (!g_own_stderr || !std::freopen("/dev/null", "w", stdout) || !std::freopen("/dev/null", "w", stderr)) return 1;

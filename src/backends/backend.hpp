@@ -27,9 +27,10 @@ struct GpuStatus {
 };
 GpuStatus gpu_status();
 
-/// A rank per GPU: over several MPI ranks, rank k of a node takes its GPU k mod the node's GPUs. Call
-/// before anything else asks for a GPU (gpu_status, a backend). Without CUDA or a GPU, nothing.
-void use_gpu_of_rank(int local_rank);
+/// A rank per GPU: over several MPI ranks, rank k of a node (parallel::launcher_local_rank()) takes its
+/// GPU k mod the node's GPUs. Call once after parallel::mpi_start, before anything else asks for a GPU
+/// (gpu_status, a backend). On one rank, without CUDA or without a GPU: nothing.
+void use_gpu_of_this_rank();
 
 /// The rain model for `backend`. Auto takes the GPU when one is present and says which it took in
 /// `chosen` (e.g. "auto: cuda (NVIDIA H100 80GB HBM3)" or "auto: no GPU (...), using cpu-openmp").

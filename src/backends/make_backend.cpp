@@ -30,11 +30,9 @@ GpuStatus gpu_status() {
   return s;
 }
 
-void use_gpu_of_rank(int local_rank) {
+void use_gpu_of_this_rank() {
 #if RAINFLOOD_HAS_CUDA
-  (void)cuda::use_device_for_rank(local_rank);
-#else
-  (void)local_rank;
+  if (parallel::world()->size() > 1) (void)cuda::use_device_for_rank(parallel::launcher_local_rank());
 #endif
 }
 

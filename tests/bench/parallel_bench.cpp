@@ -135,7 +135,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  if (world->size() > 1) backends::use_gpu_of_rank(parallel::launcher_local_rank());
+  backends::use_gpu_of_this_rank();
   if (gpu_passes && !backends::gpu_status().device_present) {
     if (world->rank() == 0) std::fprintf(stderr, "parallel_bench: --gpu-passes: no GPU (%s)\n", backends::gpu_status().detail.c_str());
     parallel::mpi_stop();

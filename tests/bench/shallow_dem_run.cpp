@@ -190,7 +190,7 @@ int run(const Options& o) {
 
 int main(int argc, char** argv) {
   parallel::mpi_start(&argc, &argv);
-  if (parallel::world()->size() > 1) backends::use_gpu_of_rank(parallel::launcher_local_rank());
+  backends::use_gpu_of_this_rank();
   int rc = 2;
   try {
     rc = run(parse(argc, argv));

@@ -16,8 +16,8 @@
 #include "shallow/mirror_passes.hpp"
 #include "shallow/shallow_scenes.hpp"
 #include "shallow/shallow_solver.hpp"
-#if RAINFLOOD_HAS_CUDA
 #include "backends/backend.hpp"
+#if RAINFLOOD_HAS_CUDA
 #include "kernels/cuda_backend.hpp"
 #endif
 
@@ -355,10 +355,7 @@ TEST(Decomposition, RainSplitOverTheRanksIsTheOneRankRunBitForBit) {
 
 int main(int argc, char** argv) {
   rainflood::parallel::mpi_start(&argc, &argv);
-#if RAINFLOOD_HAS_CUDA
-  // A rank per GPU, as `rainflood run` chooses it.
-  rainflood::backends::use_gpu_of_rank(rainflood::parallel::launcher_local_rank());
-#endif
+  rainflood::backends::use_gpu_of_this_rank();  // a rank per GPU, as `rainflood run` chooses it
   ::testing::InitGoogleTest(&argc, argv);
   // Only rank 0 prints the results; the others' failures still fail the run through their exit code.
   if (rainflood::parallel::world()->rank() != 0) {
