@@ -36,11 +36,7 @@ __global__ void passes_force_kernel(physics::ShallowParticlesView p, physics::Sh
 
 __global__ void passes_kick_drift_kernel(physics::ShallowParticlesView p, physics::ShallowTerrainView t, physics::ShallowParams prm,
                                          float dt, std::uint8_t* leaving, std::uint8_t* not_finite) {
-  RAINFLOOD_GRID_STRIDE(i, p.n) {
-    const physics::ShallowMove m = physics::shallow_kick_drift(p, t, prm, dt, i);
-    leaving[i] = m.leaving ? 1 : 0;
-    not_finite[i] = m.finite ? 0 : 1;
-  }
+  RAINFLOOD_GRID_STRIDE(i, p.n) physics::shallow_kick_drift_flags(p, t, prm, dt, i, leaving, not_finite);
 }
 
 /// n elements from a host array into b (grown to at least n; its contents beyond n are left).

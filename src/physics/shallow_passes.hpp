@@ -368,6 +368,15 @@ RAINFLOOD_HD inline ShallowMove shallow_kick_drift(const ShallowParticlesView& p
   return m;
 }
 
+/// shallow_kick_drift of particle i with its outcome as flags: leaving[i] = 1 where it crossed into an
+/// open edge or open nodata, not_finite[i] = 1 where its velocity or position is no longer finite.
+RAINFLOOD_HD inline void shallow_kick_drift_flags(const ShallowParticlesView& p, const ShallowTerrainView& t, const ShallowParams& prm,
+                                                  float dt, std::int64_t i, std::uint8_t* leaving, std::uint8_t* not_finite) {
+  const ShallowMove m = shallow_kick_drift(p, t, prm, dt, i);
+  leaving[i] = m.leaving ? 1 : 0;
+  not_finite[i] = m.finite ? 0 : 1;
+}
+
 /// The nearest particle to i within max(h_i, resolution) that is not `gone` (the lower index on a tie),
 /// or k_no_shallow_particle: the partner a crowded particle merges with.
 RAINFLOOD_HD inline std::uint32_t shallow_merge_partner(const ShallowParticlesView& p, const ShallowNeighbours& nb, const std::uint8_t* gone,

@@ -571,15 +571,11 @@ private:
     bool bad = false;
     const physics::ShallowParticlesView p = particles_view();
     const physics::ShallowTerrainView t = terrain_view();
-    m_not_finite.assign(static_cast<std::size_t>(n), 0);
+    m_not_finite.resize(static_cast<std::size_t>(n));  // every flag is written below
     if (m_passes) m_passes->kick_drift(p, dt, m_leaving.data(), m_not_finite.data());
 #pragma omp parallel for schedule(static) reduction(max : vmax, dmax) reduction(|| : bad)
     for (std::int64_t i = 0; i < n; ++i) {
-      if (!m_passes) {
-        const physics::ShallowMove move = physics::shallow_kick_drift(p, t, m_p, dt, i);
-        m_leaving[i] = move.leaving ? 1 : 0;
-        m_not_finite[i] = move.finite ? 0 : 1;
-      }
+      if (!m_passes) physics::shallow_kick_drift_flags(p, t, m_p, dt, i, m_leaving.data(), m_not_finite.data());
       if (is_halo(static_cast<std::size_t>(i))) continue;
       if (m_not_finite[i]) bad = true;
       vmax = std::max(vmax, std::sqrt(m_s.u[i] * m_s.u[i] + m_s.v[i] * m_s.v[i]));

@@ -59,11 +59,7 @@ public:
   void kick_drift(const physics::ShallowParticlesView& p, float dt, std::uint8_t* leaving, std::uint8_t* not_finite) override {
     expect_unchanged(p, "kick_drift");
     const physics::ShallowParticlesView q = view(p.n);
-    for (std::int64_t i = 0; i < p.n; ++i) {
-      const physics::ShallowMove m = physics::shallow_kick_drift(q, m_t, m_prm, dt, i);
-      leaving[i] = m.leaving ? 1 : 0;
-      not_finite[i] = m.finite ? 0 : 1;
-    }
+    for (std::int64_t i = 0; i < p.n; ++i) physics::shallow_kick_drift_flags(q, m_t, m_prm, dt, i, leaving, not_finite);
     back(p.u, m_u), back(p.v, m_v), back(p.x, m_x), back(p.y, m_y);
   }
 
