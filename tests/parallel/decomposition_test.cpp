@@ -28,6 +28,7 @@ using physics::VolumeCount;
 using physics::VolumeTotal;
 using test_support::closed_config;
 using test_support::fill_to_surface;
+using test_support::same_bits;
 using test_support::shaped_terrain;
 
 /// Everything a run ends with, with the particles in the canonical order (y, x, then the rest).
@@ -63,11 +64,6 @@ Outcome outcome_of(shallow::Solver& s) {
   o.merges = s.merges();
   o.state.particles = canonical(o.state.particles);
   return o;
-}
-
-template <class T>
-bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
 
 /// The first particle field that differs, or "".

@@ -17,11 +17,7 @@ using namespace rainflood;
 namespace {
 
 using physics::VolumeCount;
-
-template <class T>
-bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
-}
+using test_support::same_bits;
 
 TEST(ParticlePasses, ThroughHostBuffersTheStepIsTheSolversOwnBitForBit) {
   const shallow::SolverState own = test_support::run_open_slope(nullptr, 300);

@@ -2,7 +2,9 @@
 // Analytic scenes for the shallow-water engine's tests and benchmark: water placed as particles one
 // per `spacing`, and a stepping loop at the solver's stable step. Terrains: test_support::shaped_terrain
 // (sph/sph_scenes.hpp), shared with the 3D engine's tests.
+#include <cstring>
 #include <functional>
+#include <vector>
 
 #include "shallow/shallow_solver.hpp"
 #include "sph/sph_scenes.hpp"
@@ -18,6 +20,12 @@ shallow::ShallowConfig closed_config();
 shallow::Particles fill_to_surface(const terrain::Terrain& t, double spacing,
                                    const std::function<double(double, double)>& surface,
                                    const std::function<bool(double, double)>& inside = {});
+
+/// The same elements to the bit (floats by their bits: -0 is not 0, a NaN equals itself).
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
 
 /// Steps at the solver's stable step (at most max_dt) until t_end [s]; returns the steps taken.
 long run_until(shallow::Solver& s, double t_end, double max_dt = 1.0);
