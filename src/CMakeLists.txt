@@ -23,6 +23,7 @@ add_library(rainflood_core STATIC
   shallow/cpu_shallow_solver.cpp
   shallow/cell_take.cpp
   shallow/strips.cpp
+  shallow/surface_map.cpp
   parallel/comm.cpp
   soil/soil.cpp
   pipeline/coupling.cpp

@@ -106,7 +106,7 @@ if(RAINFLOOD_HAS_VIEWER)
 endif()
 
 # The shallow-water engine (src/shallow/): analytic cases, conservation, checkpoints.
-rainflood_test(shallow_tests SOURCES shallow/shallow_physics_test.cpp shallow/shallow_macdonald_test.cpp shallow/shallow_scenes.cpp
+rainflood_test(shallow_tests SOURCES shallow/shallow_physics_test.cpp shallow/shallow_adaptive_test.cpp shallow/shallow_macdonald_test.cpp shallow/shallow_scenes.cpp
                shallow/particle_passes_test.cpp shallow/mirror_passes.cpp
                sph/sph_scenes.cpp validation/esri_ascii.cpp LIBS rainflood_core)
 # Its CUDA backend against the CPU backend (skipped without a GPU).

@@ -51,6 +51,7 @@ struct RunArgs {
   std::string resume_dir;                ///< --resume DIR
   std::vector<std::string> set;          ///< --set key=value, applied after the file
   std::vector<std::pair<std::string, std::string>> flags;  ///< short flags, as registry key and text
+  double stop_at_s = -1;                 ///< --stop-at-s: stop as SIGTERM would at the first step ending at or after it [s simulated]; < 0 = never
 };
 
 /// `rainflood run`: the whole pipeline, DEM to flood maps (issue 5).

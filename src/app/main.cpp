@@ -136,6 +136,10 @@ int run_main(int argc, char** argv) {
   run->add_option("scenario", run_args.scenario_file, "scenario TOML file (optional; flags override it)");
   run->add_option("--resume", run_args.resume_dir, "continue the interrupted run in this output folder");
   run->add_option("--set", run_args.set, "section.key=value for any scenario parameter (repeatable; rainflood scenario-doc)");
+  run->add_option("--stop-at-s", run_args.stop_at_s,
+                  "stop as SIGTERM does once this simulated time [s] is reached: products so far, a checkpoint, exit 130; "
+                  "--resume goes on")
+      ->check(CLI::NonNegativeNumber);
   // The common parameters as short flags: each is the registry key it names.
   const std::vector<std::pair<std::string, std::string>> short_flags = {
       {"--dem", "dem.path"}, {"--crs", "dem.crs"}, {"--out", "run.out"}, {"--backend", "run.backend"},

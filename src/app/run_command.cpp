@@ -398,7 +398,13 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
                        physics::to_m3(b.held), b.error_m3());
   };
   // A signal reaches the ranks at different steps: they stop together, at the first step any saw it.
-  auto stop_now = [&]() { return world->any(stop_requested()); };
+  // --stop-at-s stops at the end of the first step that reaches it, without shortening a step, so that a
+  // resumed run takes the uninterrupted run's steps.
+  const bool stop_at_given = args.stop_at_s >= 0;
+  auto stop_now = [&]() {
+    const bool at_time = stop_at_given && run.time() >= args.stop_at_s - 1e-9 && run.time() < end - 1e-9;
+    return world->any(stop_requested() || at_time);
+  };
   bool stopping = false;
   while (run.time() < end - 1e-9 && !(stopping = stop_now())) {
     const double dt = run.rain().max_step(std::min({sc.rain_dt_s, next_output - run.time(), end - run.time()}));
@@ -519,9 +525,11 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   std::cout << fmt::format("run: report {} (open it in a browser), with max_depth.png, hazard.png and arrival_time.png\n",
                            report.string());
   if (interrupted) {
-    std::cerr << fmt::format("rainflood: interrupted by signal {} at t = {:.1f} s; products so far are written and "
+    const std::string why = stop_requested() ? fmt::format("by signal {}", stop_signal())
+                                             : fmt::format("by --stop-at-s {:g}", args.stop_at_s);
+    std::cerr << fmt::format("rainflood: interrupted {} at t = {:.1f} s; products so far are written and "
                              "`rainflood run --resume {}` continues\n",
-                             stop_signal(), run.time(), out.string());
+                             why, run.time(), out.string());
     return 130;
   }
   return 0;

@@ -89,12 +89,16 @@ std::unique_ptr<shallow::Solver> make_shallow_solver(Backend backend, const terr
   const std::shared_ptr<parallel::Comm> ranks = parallel::world();
 #if RAINFLOOD_HAS_CUDA
   // One rank: the CUDA solver. Over several, each rank keeps its strip on the host (the halo, the
-  // migration, the merge) and runs the per-particle passes on its GPU.
-  if (on_gpu && ranks->size() == 1) solver = cuda::make_cuda_shallow_solver(terrain, config);
-  if (on_gpu && ranks->size() > 1) solver = shallow::make_cpu_solver(terrain, config, ranks, cuda::make_cuda_particle_passes());
+  // migration, the merge) and runs the per-particle passes on its GPU. Neither has the adaptive
+  // resolution yet (docs/shallow.md): on the GPU every particle keeps shallow.resolution_m.
+  shallow::ShallowConfig gpu_config = config;
+  gpu_config.adaptive = false;
+  if (on_gpu && ranks->size() == 1) solver = cuda::make_cuda_shallow_solver(terrain, gpu_config);
+  if (on_gpu && ranks->size() > 1) solver = shallow::make_cpu_solver(terrain, gpu_config, ranks, cuda::make_cuda_particle_passes());
 #endif
   if (!solver) solver = shallow::make_cpu_solver(terrain, config, ranks);
   chosen = chosen_text(backend, gpu, on_gpu, solver->backend_name(), false);  // the rain already said why
+  if (config.adaptive && on_gpu) chosen += "; shallow.adaptive is CPU-only for now: the GPU keeps every particle at shallow.resolution_m";
   return solver;
 }
 

@@ -72,6 +72,19 @@ struct PairSide {
 };
 RAINFLOOD_HD inline PairSide pair_side(float h, float d, float g) { return {h, 1.0f / h, d, sqrtf(g * (d > 0.0f ? d : 0.0f))}; }
 
+/// Monaghan's artificial viscosity's part of a pair's force factor [1/s^2] (shallow_pair_factor), 0 for
+/// a pair moving apart when separating_share is 0.
+RAINFLOOD_HD inline float shallow_viscosity_factor(float alpha, float separating_share, float volume_j, float r, float r2, float approach,
+                                                   const PairSide& i, const PairSide& j) {
+  if (!(approach < 0.0f || separating_share > 0.0f)) return 0.0f;
+  const float hij = 0.5f * (i.h + j.h);
+  const float mu = hij * approach / (r2 + 0.01f * hij * hij);
+  const float c = 0.5f * (i.c + j.c);
+  const float d = 0.5f * (i.d + j.d);
+  const float pi = -(approach < 0.0f ? alpha : alpha * separating_share) * c * mu / (d > 1e-6f ? d : 1e-6f);
+  return volume_j * pi * wendland2d_grad_factor_r(r, 1.0f / hij);
+}
+
 /// One pair's force factor F [1/s^2]: the acceleration of i is -F (x_j - x_i). It is
 /// - the variational (symmetric) pressure term, p = g d^2 / 2 per column: g V_j (F_W(h_i) + F_W(h_j)) / 2
 ///   (repulsive; momentum conserving);
@@ -82,15 +95,17 @@ RAINFLOOD_HD inline PairSide pair_side(float h, float d, float g) { return {h, 1
 RAINFLOOD_HD inline float shallow_pair_factor(float g, float alpha, float separating_share, float volume_j, float r, float r2, float approach,
                                               const PairSide& i, const PairSide& j) {
   float f = 0.5f * g * volume_j * (wendland2d_grad_factor_r(r, i.inv_h) + wendland2d_grad_factor_r(r, j.inv_h));
-  if (approach < 0.0f || separating_share > 0.0f) {
-    const float hij = 0.5f * (i.h + j.h);
-    const float mu = hij * approach / (r2 + 0.01f * hij * hij);
-    const float c = 0.5f * (i.c + j.c);
-    const float d = 0.5f * (i.d + j.d);
-    const float pi = -(approach < 0.0f ? alpha : alpha * separating_share) * c * mu / (d > 1e-6f ? d : 1e-6f);
-    f += volume_j * pi * wendland2d_grad_factor_r(r, 1.0f / hij);
-  }
+  if (approach < 0.0f || separating_share > 0.0f) f += shallow_viscosity_factor(alpha, separating_share, volume_j, r, r2, approach, i, j);
   return f;
+}
+
+/// shallow_pair_factor with the pair's kernel the larger particle's, W(r, max(h_i, h_j)), for the pressure
+/// (the gradient of the depth sum with that kernel) and the viscosity's mean h as there: for particles
+/// of unequal sizes (adaptive resolution).
+RAINFLOOD_HD inline float shallow_pair_factor_larger_kernel(float g, float alpha, float separating_share, float volume_j, float r, float r2,
+                                                            float approach, const PairSide& i, const PairSide& j) {
+  return g * volume_j * wendland2d_grad_factor_r(r, i.h > j.h ? i.inv_h : j.inv_h) +
+         shallow_viscosity_factor(alpha, separating_share, volume_j, r, r2, approach, i, j);
 }
 
 /// The speed [m/s] after implicit Manning friction over dt [s] of a kicked speed s [m/s]: the root of

@@ -111,6 +111,9 @@ struct ShallowNeighbours {
   float size;                  ///< [m]
   int nbx, nby;
   float width, height;  ///< of the domain [m]
+  /// Per cell, the largest h of any particle whose support (2h) may reach into it [m] (the force pass's
+  /// search radius), or nullptr: ShallowPassParams::h_top everywhere.
+  const float* reach_h = nullptr;
 
   RAINFLOOD_HD std::uint32_t cell_of(float x, float y) const {
     const int cx = clamp_int(static_cast<int>(floorf(x / size)), 0, nbx - 1);
@@ -184,6 +187,13 @@ struct ShallowPassParams {
   float separating_share;    ///< of alpha, for pairs moving apart
   float h_hi;                ///< the largest h the neighbour grid searches [m] (its cell size)
   float h_top;               ///< the largest h of the depth pass [m] (the force pass's reach)
+  /// Particles of unequal sizes (adaptive resolution): a pair's kernel is the larger particle's,
+  /// W(r, max(h_i, h_j)), in the depth sum and the pressure, so that a small particle beside large ones
+  /// sees their water spread as they spread it (with its own h alone it saw too few neighbours, and the
+  /// depth swung by tens of per cent). The depth pass reads the neighbours' h of the last step from
+  /// `neighbour_h` (it writes its own particle's). nullptr: every kernel is the particle's own h_i (and
+  /// the pressure the mean of both particles' gradients), as without adaptivity.
+  const float* neighbour_h = nullptr;
 };
 
 /// The share of the kernel W(., h) around (x, y) that lies in closed nodata cells, by a 3 x 3
@@ -206,16 +216,19 @@ RAINFLOOD_HD inline float nodata_wall_share(const ShallowTerrainView& t, float x
 /// sum_j V_j W(x_i - x_j, h) [m] with the mirror images across closed domain edges (and corners),
 /// renormalised by the kernel's share in nodata walls and by the lattice sum.
 RAINFLOOD_HD inline float shallow_depth_sum(const ShallowParticlesView& p, const ShallowNeighbours& nb, const ShallowTerrainView& t,
-                                            float lattice_norm, float xi, float yi, float h) {
-  const float reach = 2.0f * h;
+                                            float lattice_norm, float xi, float yi, float h, const float* neighbour_h = nullptr,
+                                            float reach_h = 0.0f) {
+  const float reach = 2.0f * max_f(h, neighbour_h ? reach_h : 0.0f);
   const ShallowMirrors mirror = mirrors_for(t, nb, xi, yi, reach);
   const float inv_h2 = 1.0f / (h * h);
   float sum = 0;
   nb.for_near(xi, yi, reach, [&](std::uint32_t j) {
     const float xj = p.x[j], yj = p.y[j];
+    const float hj = neighbour_h ? neighbour_h[j] : 0.0f;
+    const float inv_hij2 = hj > h ? 1.0f / (hj * hj) : inv_h2;
     auto add = [&](float px, float py) {
       const float rx = px - xi, ry = py - yi;
-      const float w = wendland2d_inv(rx * rx + ry * ry, inv_h2);
+      const float w = wendland2d_inv(rx * rx + ry * ry, inv_hij2);
       if (w > 0.0f) sum += p.volume_m3(j) * w;
     };
     add(xj, yj);
@@ -231,12 +244,13 @@ RAINFLOOD_HD inline void shallow_depth(const ShallowParticlesView& p, const Shal
   const float xi = p.x[i], yi = p.y[i];
   const float vi = p.volume_m3(i);
   float h = min_f(max_f(p.h[i], prm.h_min), pp.h_hi);
-  float d = shallow_depth_sum(p, nb, t, pp.lattice_norm, xi, yi, h);
+  const float reach_h = pp.neighbour_h && nb.reach_h ? nb.reach_h[nb.cell_of(xi, yi)] : pp.h_top;
+  float d = shallow_depth_sum(p, nb, t, pp.lattice_norm, xi, yi, h, pp.neighbour_h, reach_h);
   for (int it = 0; it < 2; ++it) {
     const float h_new = smoothing_length_for(vi, d, prm.smoothing_ratio, prm.h_min, pp.h_hi);
     if (fabsf(h_new - h) <= 1e-3f * h) break;
     h = h_new;
-    d = shallow_depth_sum(p, nb, t, pp.lattice_norm, xi, yi, h);
+    d = shallow_depth_sum(p, nb, t, pp.lattice_norm, xi, yi, h, pp.neighbour_h, reach_h);
   }
   p.d[i] = d;
   p.h[i] = h;
@@ -257,6 +271,38 @@ RAINFLOOD_HD inline float smoothed_bed(const ShallowTerrainView& t, float x, flo
   return weight > 0 ? sum / weight : t.bed_at(x, y);
 }
 
+/// Calls f(c, rx, ry) for every k-th valid DEM cell centre within 2h of (x, y), on the grid's own
+/// multiples of k = h / (1.3 cell) (at least 1), with (rx, ry) [m] from (x, y) to the centre: about 20
+/// samples whatever h is, for the bed seen through a kernel many cells wide.
+template <class F>
+RAINFLOOD_HD inline void for_sampled_cells(const ShallowTerrainView& t, float x, float y, float h, const F& f) {
+  const int k = max_int(1, static_cast<int>(h / (1.3f * max_f(t.dx, t.dy))));
+  const float radius = 2.0f * h;
+  const int ix0 = max_int(0, static_cast<int>(floorf((x - radius) / t.dx - 0.5f)) + 1);
+  const int ix1 = min_int(t.nx - 1, static_cast<int>(floorf((x + radius) / t.dx - 0.5f)));
+  const int iy0 = max_int(0, static_cast<int>(floorf((y - radius) / t.dy - 0.5f)) + 1);
+  const int iy1 = min_int(t.ny - 1, static_cast<int>(floorf((y + radius) / t.dy - 0.5f)));
+  for (int iy = (iy0 + k - 1) / k * k; iy <= iy1; iy += k)
+    for (int ix = (ix0 + k - 1) / k * k; ix <= ix1; ix += k) {
+      const std::int64_t c = static_cast<std::int64_t>(iy) * t.nx + ix;
+      if (!t.valid[c]) continue;
+      f(c, (static_cast<float>(ix) + 0.5f) * t.dx - x, (static_cast<float>(iy) + 0.5f) * t.dy - y);
+    }
+}
+
+/// smoothed_bed from the cells for_sampled_cells gives: the surface of a particle many cells wide, for
+/// the maps.
+RAINFLOOD_HD inline float smoothed_bed_sampled(const ShallowTerrainView& t, float x, float y, float h) {
+  const float inv_h2 = 1.0f / (h * h);
+  float sum = 0, weight = 0;
+  for_sampled_cells(t, x, y, h, [&](std::int64_t c, float rx, float ry) {
+    const float w = wendland2d_inv(rx * rx + ry * ry, inv_h2);
+    sum += w * t.bed[c];
+    weight += w;
+  });
+  return weight > 0 ? sum / weight : t.bed_at(x, y);
+}
+
 /// The bed's gradient at (x, y) seen through the kernel of smoothing length h: the kernel-weighted
 /// least-squares gradient over the DEM cell centres within 2h, which is grad (W * b) in the continuum,
 /// the same smoothing the depth by summation gives the water (so a lake at rest balances); exact for
@@ -264,29 +310,17 @@ RAINFLOOD_HD inline float smoothed_bed(const ShallowTerrainView& t, float x, flo
 /// within reach.
 RAINFLOOD_HD inline void smoothed_bed_gradient(const ShallowTerrainView& t, float x, float y, float h, float& gx, float& gy) {
   const float b0 = bed_height(t.bed_view(), x, y, gx, gy);
-  // Every k-th cell centre (on the grid's own multiples of k) where h spans many cells, so that about
-  // 20 samples take part whatever h is.
-  const int k = max_int(1, static_cast<int>(h / (1.3f * max_f(t.dx, t.dy))));
-  const float radius = 2.0f * h;
-  const int ix0 = max_int(0, static_cast<int>(floorf((x - radius) / t.dx - 0.5f)) + 1);
-  const int ix1 = min_int(t.nx - 1, static_cast<int>(floorf((x + radius) / t.dx - 0.5f)));
-  const int iy0 = max_int(0, static_cast<int>(floorf((y - radius) / t.dy - 0.5f)) + 1);
-  const int iy1 = min_int(t.ny - 1, static_cast<int>(floorf((y + radius) / t.dy - 0.5f)));
   float sx = 0, sy = 0, mxx = 0, mxy = 0, myy = 0;
-  for (int iy = (iy0 + k - 1) / k * k; iy <= iy1; iy += k)
-    for (int ix = (ix0 + k - 1) / k * k; ix <= ix1; ix += k) {
-      const std::int64_t c = static_cast<std::int64_t>(iy) * t.nx + ix;
-      if (!t.valid[c]) continue;
-      const float rx = (static_cast<float>(ix) + 0.5f) * t.dx - x, ry = (static_cast<float>(iy) + 0.5f) * t.dy - y;
-      const float f = wendland2d_grad_factor(rx * rx + ry * ry, h);
-      if (f <= 0.0f) continue;
-      const float db = t.bed[c] - b0;
-      sx += f * db * rx;
-      sy += f * db * ry;
-      mxx += f * rx * rx;
-      mxy += f * rx * ry;
-      myy += f * ry * ry;
-    }
+  for_sampled_cells(t, x, y, h, [&](std::int64_t c, float rx, float ry) {
+    const float f = wendland2d_grad_factor(rx * rx + ry * ry, h);
+    if (f <= 0.0f) return;
+    const float db = t.bed[c] - b0;
+    sx += f * db * rx;
+    sy += f * db * ry;
+    mxx += f * rx * rx;
+    mxy += f * rx * ry;
+    myy += f * ry * ry;
+  });
   const float det = mxx * myy - mxy * mxy;
   if (!(det > 1e-3f * (mxx * myy))) return;
   gx = (myy * sx - mxy * sy) / det;
@@ -304,7 +338,7 @@ RAINFLOOD_HD inline void shallow_force(const ShallowParticlesView& p, const Shal
   const float hi = p.h[i], di = p.d[i];
   const PairSide side_i = pair_side(hi, di, g);
   float ax = 0, ay = 0;
-  const float reach = 2.0f * max_f(hi, pp.h_top);
+  const float reach = 2.0f * max_f(hi, nb.reach_h ? nb.reach_h[nb.cell_of(xi, yi)] : pp.h_top);
   auto neighbour = [&](float xj, float yj, float uj, float vj, std::uint32_t j) {
     const float rx = xj - xi, ry = yj - yi;
     const float r2 = rx * rx + ry * ry;
@@ -312,7 +346,9 @@ RAINFLOOD_HD inline void shallow_force(const ShallowParticlesView& p, const Shal
     const float reach_ij = 2.0f * max_f(hi, hj);  // every term of the pair vanishes beyond it
     if (r2 <= 0.0f || r2 >= reach_ij * reach_ij) return;
     const float approach = (uj - ui) * rx + (vj - vi) * ry;
-    const float f = shallow_pair_factor(g, alpha, separating, p.volume_m3(j), sqrtf(r2), r2, approach, side_i, pair_side(hj, p.d[j], g));
+    const PairSide side_j = pair_side(hj, p.d[j], g);
+    const float f = pp.neighbour_h ? shallow_pair_factor_larger_kernel(g, alpha, separating, p.volume_m3(j), sqrtf(r2), r2, approach, side_i, side_j)
+                                   : shallow_pair_factor(g, alpha, separating, p.volume_m3(j), sqrtf(r2), r2, approach, side_i, side_j);
     ax -= f * rx;
     ay -= f * ry;
   };
@@ -377,16 +413,67 @@ RAINFLOOD_HD inline void shallow_kick_drift_flags(const ShallowParticlesView& p,
   not_finite[i] = m.finite ? 0 : 1;
 }
 
+/// The adaptive resolution's criteria (docs/shallow.md, "Adaptive resolution"): each particle's target
+/// size is the finest size times the smallest of five factors, clamped to [1, coarsest / finest].
+struct ShallowAdaptParams {
+  bool on;              ///< false: every particle's target is the finest size
+  float finest;         ///< [m] shallow.resolution_m
+  float coarsest;       ///< [m] shallow.coarsest_m
+  float depth_scale;    ///< [m] the depth at which the depth factor d / depth_scale is 1: films stay fine
+  float froude_scale;   ///< the Froude number at which froude_scale / Fr is 1: fast water stays fine
+  float bed_share;      ///< the bed may vary by this share of the depth across a particle: steep beds stay fine
+  float edge_ratio;     ///< sizes grow by at most 1 / edge_ratio of the distance from a dry cell or a finer particle
+  float wall_ratio;     ///< a particle is at most 1 / wall_ratio of its distance to a wall, nodata or the domain's edge
+  float split_froude_factor;  ///< the split's Froude scale as a multiple of froude_scale (the merge's)
+};
+
+/// The target size [m] of a particle of depth d [m] and speed [m/s] over a bed of slope `slope` (rise
+/// over run), at `edge_distance` [m] from the nearest nodata cell or domain edge (the distance from dry
+/// cells and finer particles is the grading's, after this).
+/// flow_only: the flow's criteria alone (depth and speed), which decide when a particle must split; the
+/// ground's (bed, walls) only stop it from merging, so a particle that drifts in still water next to a
+/// steep bank or a wall does not split and merge again and again.
+RAINFLOOD_HD inline float shallow_target_size(const ShallowAdaptParams& a, float d, float speed, float g, float slope, float edge_distance,
+                                              bool flow_only = false) {
+  if (!a.on) return a.finest;
+  const float top = a.coarsest / a.finest;
+  float f = d / a.depth_scale;
+  const float froude = speed / sqrtf(g * max_f(d, 1e-6f));
+  // The split's Froude scale is split_froude_factor times the merge's: a lake's slow noise neither
+  // coarsens it further nor splits it.
+  const float froude_scale = flow_only ? a.split_froude_factor * a.froude_scale : a.froude_scale;
+  if (froude * top > froude_scale) f = min_f(f, froude_scale / froude);
+  if (!flow_only) {
+    if (slope * a.finest * top > a.bed_share * d) f = min_f(f, a.bed_share * d / (slope * a.finest));
+    f = min_f(f, edge_distance / (a.wall_ratio * a.finest));
+  }
+  f = f < 1.0f ? 1.0f : f;
+  return a.finest * (f > top ? top : f);
+}
+
 /// The nearest particle to i within max(h_i, resolution) that is not `gone` (the lower index on a tie),
-/// or k_no_shallow_particle: the partner a crowded particle merges with.
+/// or k_no_shallow_particle: the partner a crowded particle merges with. With adaptive sizes (`size`, the
+/// particles' target sizes [m], not null) the search reaches max(h_i, resolution, size_i / 2), and a
+/// partner qualifies only if the pair's area stays under merged_area_max x the smaller target size^2, so
+/// that the merged particle does not split again at once (the hysteresis), and if it is at most twice
+/// as large as i (so that particles coarsen in like pairs and neighbours keep like sizes) and crowded
+/// itself (area under crowded_share x its own target^2: a fine particle at a shore is not swallowed by a
+/// coarser one beside it, which would move the shore's water inwards).
 RAINFLOOD_HD inline std::uint32_t shallow_merge_partner(const ShallowParticlesView& p, const ShallowNeighbours& nb, const std::uint8_t* gone,
-                                                        float resolution, std::int64_t i) {
+                                                        float resolution, std::int64_t i, const float* size = nullptr,
+                                                        float merged_area_max = 0.0f, float crowded_share = 0.0f) {
   const float xi = p.x[i], yi = p.y[i];
-  const float reach = max_f(p.h[i], resolution);
+  const float reach = size ? fmax3(p.h[i], resolution, 0.5f * size[i]) : max_f(p.h[i], resolution);
   std::uint32_t best = k_no_shallow_particle;
   float best_r2 = reach * reach;
   nb.for_near(xi, yi, reach, [&](std::uint32_t j) {
     if (static_cast<std::int64_t>(j) == i || static_cast<std::int64_t>(j) >= p.n || gone[j]) return;
+    if (size) {
+      const float s = min_f(size[i], size[j]);
+      if (!(p.area[i] + p.area[j] < merged_area_max * s * s)) return;
+      if (!(p.area[j] < crowded_share * size[j] * size[j])) return;  // both crowded (Vacondio et al. 2013)
+      if (p.area[j] > 2.0f * p.area[i]) return;  // like sizes only: coarsening stays graded
+    }
     const float rx = p.x[j] - xi, ry = p.y[j] - yi;
     const float r2 = rx * rx + ry * ry;
     if (r2 < best_r2 || (r2 == best_r2 && j < best)) {
@@ -467,8 +554,13 @@ RAINFLOOD_HD inline void shallow_splat_cell(const ShallowParticlesView& p, const
 inline constexpr VolumeCount k_particle_volume_cap = VolumeCount{1} << 63;
 
 /// Merges particle j into particle i if the pair stays under the volume cap and its volume-weighted
-/// position is a free cell: volume exact, momentum kept, h the larger. Returns whether it did.
-RAINFLOOD_HD inline bool shallow_merge_into(const ShallowParticlesView& p, const ShallowTerrainView& t, std::int64_t i, std::int64_t j) {
+/// position is a free cell: volume exact, momentum kept, h the larger. grow_h (adaptive resolution): the
+/// merged h is sqrt(h_i^2 + h_j^2) instead, since h^2 grows with the area V / d and the pair's areas add,
+/// so the merged particle starts at the h its depth sum converges to (Vacondio et al. 2013 choose it to
+/// keep the density; from the larger h the first sums overestimate the merged depth and push the
+/// neighbours away, which repeated merging turns into noise). Returns whether it did.
+RAINFLOOD_HD inline bool shallow_merge_into(const ShallowParticlesView& p, const ShallowTerrainView& t, std::int64_t i, std::int64_t j,
+                                            bool grow_h = false) {
   if (p.volume[i] > k_particle_volume_cap - p.volume[j]) return false;
   const double vi = static_cast<double>(p.volume[i]), vj = static_cast<double>(p.volume[j]), v = vi + vj;
   const auto x = static_cast<float>((vi * p.x[i] + vj * p.x[j]) / v);
@@ -479,7 +571,7 @@ RAINFLOOD_HD inline bool shallow_merge_into(const ShallowParticlesView& p, const
   p.u[i] = static_cast<float>((vi * p.u[i] + vj * p.u[j]) / v);
   p.v[i] = static_cast<float>((vi * p.v[i] + vj * p.v[j]) / v);
   p.d[i] = static_cast<float>((vi * p.d[i] + vj * p.d[j]) / v);
-  p.h[i] = max_f(p.h[i], p.h[j]);
+  p.h[i] = grow_h ? sqrtf(p.h[i] * p.h[i] + p.h[j] * p.h[j]) : max_f(p.h[i], p.h[j]);
   p.volume[i] += p.volume[j];
   p.area[i] = static_cast<float>(v * k_volume_unit_f) / p.d[i];
   return true;

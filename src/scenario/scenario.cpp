@@ -147,6 +147,8 @@ std::vector<Parameter> build() {
   r.push_back(number("shallow.cfl", "", &Scenario::sw_cfl, 0.3, 0.01, 1, false, "shallow engine: dt <= cfl h / (|u| + sqrt(g d))"));
   r.push_back(number("shallow.smoothing_ratio", "", &Scenario::sw_smoothing_ratio, 1.3, 1, 2.5, false, "shallow engine: h = ratio x sqrt(V / d) (about 20 neighbours at 1.3)"));
   r.push_back(number("shallow.viscosity_alpha", "", &Scenario::sw_viscosity_alpha, 1.0, 0, 5, false, "shallow engine: Monaghan's artificial viscosity (the stabilising term)"));
+  r.push_back(flag("shallow.adaptive", &Scenario::sw_adaptive, false, "shallow engine: particle sizes follow the flow, coarse in deep slow water and fine at shores, fronts, films and walls, between resolution_m and coarsest_m (false: every particle at resolution_m); experimental"));
+  r.push_back(number("shallow.coarsest_m", "m", &Scenario::sw_coarsest_m, 0.0, 0, 1e5, false, "shallow engine: the coarsest particle size of the adaptive resolution; 0 = 8 x resolution_m"));
   r.push_back(text("infiltration.model", "choice", &Scenario::infiltration_model, "none", {"none", "constant", "green_ampt"},
                    "loss to the soil (both engines): none, an initial loss and a constant rate, or Green-Ampt"));
   r.push_back(number("infiltration.initial_loss_mm", "mm", &Scenario::initial_loss_mm, 0.0, 0, 1e4, false, "constant: water the soil takes before the rate applies"));

@@ -61,6 +61,8 @@ struct Scenario {
   double sw_cfl = 0.3;
   double sw_smoothing_ratio = 1.3;
   double sw_viscosity_alpha = 1.0;
+  bool sw_adaptive = false;      ///< particle sizes follow the flow, between resolution_m and coarsest_m
+  double sw_coarsest_m = 0.0;    ///< the coarsest particle size [m]; 0 = 8 x the finest
   // [infiltration]
   std::string infiltration_model = "none";  ///< "none", "constant" or "green_ampt"
   double initial_loss_mm = 0.0, loss_rate_mm_h = 0.0;

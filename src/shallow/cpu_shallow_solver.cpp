@@ -30,6 +30,7 @@
 #include "shallow/particle_passes.hpp"
 #include "shallow/shallow_solver.hpp"
 #include "shallow/strips.hpp"
+#include "shallow/surface_map.hpp"
 #include "sph/solver.hpp"
 
 namespace rainflood::shallow {
@@ -48,8 +49,9 @@ public:
             std::unique_ptr<ParticlePasses> passes)
       : m_valid(t.valid), m_bed(sph::bed_elevations(t, 0.0)), m_manning(sph::manning_per_cell(t)), m_config(c),
         m_k(solver_constants(t, c)), m_p(m_k.params), m_comm(comm ? std::move(comm) : parallel::local_comm()),
-        m_strips(Strips::even(m_p.ny, m_comm->size())), m_passes(std::move(passes)) {
+        m_strips(Strips::even(m_p.ny, m_comm->size())), m_passes(std::move(passes)), m_surface_map(m_p.nx, m_p.ny) {
     m_near_nodata_wall = near_nodata_walls(m_valid, m_p.nodata_open, m_k.h_max, m_p.cell_dx, m_p.cell_dy);
+    if (m_k.adapt.on) set_up_adaptive_grids();
     m_valid_in_row.assign(static_cast<std::size_t>(m_p.ny), 0);
     for (std::size_t c2 = 0; c2 < m_valid.size(); ++c2) m_valid_in_row[c2 / static_cast<std::size_t>(m_p.nx)] += m_valid.data[c2];
     if (m_passes) m_passes->bind(terrain_view(), m_p);
@@ -282,6 +284,9 @@ private:
   };
   /// Steps between two rebalancings of the strips (the results do not depend on the strips).
   static constexpr std::uint64_t k_rebalance_steps = 64;
+  /// A merged pair's area stays under this share of the split's area at the smaller target size: its
+  /// target must halve before it splits again.
+  static constexpr float k_merged_share_of_split = 0.25f;
 
   [[nodiscard]] int rank() const { return m_comm->rank(); }
   [[nodiscard]] int ranks() const { return m_comm->size(); }
@@ -316,8 +321,10 @@ private:
   /// merge's matching (3 partner reaches), the forces' and the depths' pairs (2 cells each), one cell
   /// for the drift.
   [[nodiscard]] float step_halo_width(float cell) const {
-    const float partner_reach = std::max(cell, m_k.resolution);
-    return 3.0f * partner_reach + 5.0f * cell;
+    // Adaptive: the partner search reaches half the coarsest size, and the target sizes read the
+    // distance to a dry cell, which needs every particle within m_edge_reach.
+    const float partner_reach = std::max({cell, m_k.resolution, m_k.adapt.on ? 0.5f * m_k.coarsest : 0.0f});
+    return 3.0f * partner_reach + 5.0f * cell + (m_k.adapt.on ? m_edge_reach + 2.0f * cell : 0.0f);
   }
   /// The widest footprint (the disc of V / d), so that a rank sees every particle that covers its cells.
   [[nodiscard]] float cover_halo_width() {
@@ -467,10 +474,13 @@ private:
             m_ax.data(), m_ay.data(), m_s.volume.data(), static_cast<std::int64_t>(m_s.size())};
   }
   [[nodiscard]] physics::ShallowNeighbours neighbours() const {
-    return {m_start.data(), m_cell_h.empty() ? nullptr : m_cell_h.data(), m_nb_size, m_nbx, m_nby, m_k.width, m_k.height};
+    return {m_start.data(), m_cell_h.empty() ? nullptr : m_cell_h.data(), m_nb_size, m_nbx, m_nby, m_k.width, m_k.height,
+            m_reach_h.empty() ? nullptr : m_reach_h.data()};
   }
   [[nodiscard]] physics::ShallowPassParams pass_params() const {
-    return {m_k.lattice_norm, m_k.separating_share, m_nb_size, m_h_top};
+    // h_hi: without adaptivity h stays within the neighbour cell (as before it was a choice); adaptive
+    // sizes reach the coarsest h, over several cells.
+    return {m_k.lattice_norm, m_k.separating_share, m_k.adapt.on ? m_k.h_max : m_nb_size, m_h_top};
   }
   [[nodiscard]] std::size_t dem_cell(float x, float y) const { return static_cast<std::size_t>(terrain_view().cell_of(x, y)); }
 
@@ -478,6 +488,7 @@ private:
   /// Sorts the particles (and the halo) by neighbour cell, and within a cell in the canonical order.
   void sort_and_bin(const NeighbourCells& cells_now) {
     m_cover_fresh = false;  // the owners are particle indices, which the sort permutes
+    m_reach_h.clear();      // of the last binning
     m_nb_size = cells_now.size;
     m_nbx = cells_now.nx;
     m_nby = cells_now.ny;
@@ -533,19 +544,49 @@ private:
     const physics::ShallowParticlesView p = particles_view();
     const physics::ShallowNeighbours nb = neighbours();
     const physics::ShallowTerrainView t = terrain_view();
-    const physics::ShallowPassParams pp = pass_params();  // h_hi = the cell size: 2h stays inside the cells searched
+    physics::ShallowPassParams pp = pass_params();  // h_hi = the cell size: 2h stays inside the cells searched
+    if (m_k.adapt.on) {
+      // The neighbours' h of the last step, and how far they reach, for the pairs' larger kernels.
+      m_h_before = m_s.h;
+      pp.neighbour_h = m_h_before.data();
+      refresh_cell_h();
+    }
+    const physics::ShallowNeighbours nb_depth = neighbours();
     if (m_passes) {
       m_passes->depth(p, nb, pp);
     } else {
 #pragma omp parallel for schedule(dynamic, 256)
-      for (std::int64_t i = 0; i < n; ++i) physics::shallow_depth(p, nb, t, m_p, pp, i);
+      for (std::int64_t i = 0; i < n; ++i) physics::shallow_depth(p, nb_depth, t, m_p, pp, i);
     }
     m_h_top = m_comm->max(largest_h());
-    // The largest h in each neighbour cell: a pair (i, j) interacts within h_i + h_j, so the force pass
-    // skips the cells too far for any of their particles.
+    refresh_cell_h();
+  }
+  /// The largest h in each neighbour cell: a pair (i, j) interacts within 2 max(h_i, h_j), so the force
+  /// pass skips the cells too far for any of their particles; and, adaptive, refresh_reach_h.
+  void refresh_cell_h() {
     m_cell_h.assign(static_cast<std::size_t>(m_nbx) * m_nby, 0.0f);
     for (std::size_t c = 0; c + 1 < m_start.size(); ++c)
       for (std::uint32_t j = m_start[c]; j < m_start[c + 1]; ++j) m_cell_h[c] = std::max(m_cell_h[c], m_s.h[j]);
+    if (m_k.adapt.on) refresh_reach_h();
+  }
+
+  /// Per neighbour cell, the largest h of the particles whose support may reach into it: a particle's
+  /// force sums search that far (2 max(h_i, it)) instead of twice the largest h of all, so that fine
+  /// particles next to coarse ones search a few cells, not the coarse ones' reach. Exact: a pair (i, j)
+  /// interacts within 2 max(h_i, h_j), and j's cell marks every cell within 2 h_j of it.
+  void refresh_reach_h() {
+    m_reach_h.assign(m_cell_h.size(), 0.0f);
+    for (int cy = 0; cy < m_nby; ++cy)
+      for (int cx = 0; cx < m_nbx; ++cx) {
+        const float hc = m_cell_h[static_cast<std::size_t>(cy) * m_nbx + cx];
+        if (!(hc > 0)) continue;
+        const int k = static_cast<int>(std::ceil(2.0f * hc / m_nb_size));
+        for (int oy = std::max(0, cy - k); oy <= std::min(m_nby - 1, cy + k); ++oy)
+          for (int ox = std::max(0, cx - k); ox <= std::min(m_nbx - 1, cx + k); ++ox) {
+            float& r = m_reach_h[static_cast<std::size_t>(oy) * m_nbx + ox];
+            r = std::max(r, hc);
+          }
+      }
   }
 
   void force_pass() {
@@ -553,7 +594,8 @@ private:
     const physics::ShallowParticlesView p = particles_view();
     const physics::ShallowNeighbours nb = neighbours();
     const physics::ShallowTerrainView t = terrain_view();
-    const physics::ShallowPassParams pp = pass_params();
+    physics::ShallowPassParams pp = pass_params();
+    if (m_k.adapt.on) pp.neighbour_h = m_s.h.data();  // the pairs' larger kernels (the force pass reads the new h)
     if (m_passes) {
       m_passes->force(p, nb, pp);
       return;
@@ -632,9 +674,23 @@ private:
     const physics::ShallowNeighbours nb = neighbours();
     m_partner.assign(n, k_no_particle);
     m_claim.assign(n, k_no_particle);
+    const bool adaptive = m_k.adapt.on;
+    if (adaptive) refresh_targets();
+    // Adaptive: a particle is crowded below merge_area x its target size^2, and merges only with a
+    // partner that keeps the pair under k_merged_share_of_split of the split's area at the smaller target
+    // (the hysteresis).
+    const float merged_area_max = k_merged_share_of_split * static_cast<float>(m_config.split_area);
+    const float merge_share = static_cast<float>(m_config.merge_area);
 #pragma omp parallel for schedule(dynamic, 256)
-    for (std::int64_t i = 0; i < ni; ++i)
-      if (!m_leaving[i] && m_area[i] < a_min) m_partner[i] = physics::shallow_merge_partner(p, nb, m_leaving.data(), m_k.resolution, i);
+    for (std::int64_t i = 0; i < ni; ++i) {
+      if (m_leaving[i]) continue;
+      if (!adaptive) {
+        if (m_area[i] < a_min) m_partner[i] = physics::shallow_merge_partner(p, nb, m_leaving.data(), m_k.resolution, i);
+      } else if (m_area[i] < merge_share * m_target[i] * m_target[i]) {
+        m_partner[i] = physics::shallow_merge_partner(p, nb, m_leaving.data(), m_k.resolution, i, m_target.data(), merged_area_max,
+                                                      merge_share);
+      }
+    }
     for (std::size_t i = 0; i < n; ++i)
       if (m_partner[i] != k_no_particle) m_claim[m_partner[i]] = std::min(m_claim[m_partner[i]], static_cast<std::uint32_t>(i));
     // The absorber i is written and its partner j only read: a claimed particle absorbs nobody.
@@ -646,13 +702,19 @@ private:
       if (j == k_no_particle || m_claim[j] != static_cast<std::uint32_t>(i)) continue;
       const std::uint32_t mine = m_claim[i];
       if (mine != k_no_particle && !(mine == j && static_cast<std::uint32_t>(i) < j)) continue;
-      if (!physics::shallow_merge_into(p, t, i, j)) continue;
+      if (!physics::shallow_merge_into(p, t, i, j, adaptive)) continue;
       merged[j] = 1;
       if (!is_halo(static_cast<std::size_t>(i))) ++merges;
     }
     // The halo, the merged and the departed go.
     std::vector<std::uint8_t>& gone = m_leaving;
     for (std::size_t i = 0; i < n; ++i) gone[i] = gone[i] || merged[i] || is_halo(i);
+    if (adaptive) {  // the targets follow their particles through the compaction
+      std::size_t k = 0;
+      for (std::size_t i = 0; i < n; ++i)
+        if (!gone[i]) m_split_target[k++] = m_split_target[i];
+      m_split_target.resize(k);
+    }
     compact(gone);
     m_halo_rank.clear();
     m_halo_tag.clear();
@@ -661,9 +723,12 @@ private:
     const std::size_t m = m_s.size();
     std::vector<std::uint32_t> splitting;
     const physics::ShallowParticlesView kept = particles_view();
-    for (std::size_t i = 0; i < m; ++i)
-      if (physics::shallow_wants_split(kept, t, a_max, 7 * m_k.birth_volume, static_cast<std::int64_t>(i)))
+    const float split_share = static_cast<float>(m_config.split_area);
+    for (std::size_t i = 0; i < m; ++i) {
+      const float a_split = adaptive ? split_share * m_split_target[i] * m_split_target[i] : a_max;
+      if (physics::shallow_wants_split(kept, t, a_split, 7 * m_k.birth_volume, static_cast<std::int64_t>(i)))
         splitting.push_back(static_cast<std::uint32_t>(i));
+    }
     const int splits = static_cast<int>(splitting.size());
     if (splits) {
       resize_particles(m + 6 * splitting.size());
@@ -674,6 +739,76 @@ private:
     m_merges += merges;
     r.splits = splits;
     r.merges = merges;
+  }
+
+  // --- adaptive resolution -------------------------------------------------------------------------
+  /// The static grids of the target sizes: each DEM cell's bed slope and its distance to the nearest
+  /// nodata cell or domain edge (capped at m_edge_reach).
+  void set_up_adaptive_grids() {
+    m_edge_reach = m_k.adapt.edge_ratio * m_k.coarsest + std::max(m_p.cell_dx, m_p.cell_dy);
+    const int nx = m_p.nx, ny = m_p.ny;
+    const float dx = m_p.cell_dx, dy = m_p.cell_dy;
+    m_slope.assign(static_cast<std::size_t>(nx) * ny, 0.0f);
+    auto bed = [&](int ix, int iy, int jx, int jy) {  // the bed at (jx, jy), or at (ix, iy) if that is outside or nodata
+      if (jx < 0 || jy < 0 || jx >= nx || jy >= ny || !m_valid.at(jx, jy)) return m_bed.at(ix, iy);
+      return m_bed.at(jx, jy);
+    };
+    std::vector<std::int64_t> valid_cells;
+    for (int iy = 0; iy < ny; ++iy)
+      for (int ix = 0; ix < nx; ++ix) {
+        if (!m_valid.at(ix, iy)) continue;
+        valid_cells.push_back(static_cast<std::int64_t>(iy) * nx + ix);
+        const float gx = (bed(ix, iy, ix + 1, iy) - bed(ix, iy, ix - 1, iy)) / (2.0f * dx);
+        const float gy = (bed(ix, iy, ix, iy + 1) - bed(ix, iy, ix, iy - 1)) / (2.0f * dy);
+        m_slope[static_cast<std::size_t>(iy) * nx + ix] = std::sqrt(gx * gx + gy * gy);
+      }
+    m_wall_distance.assign(static_cast<std::size_t>(nx) * ny, m_edge_reach);
+    graded_minimum(nx, ny, dx, dy, valid_cells, [this](int ix, int iy) { return m_valid.at(ix, iy) != 0; }, 1.0f, 0.0f, m_wall_distance);
+  }
+
+  /// Each particle's target size (the merge's) and its split size (the flow's criteria alone, ungraded:
+  /// ground and neighbours keep a particle from merging but do not split it).
+  /// The target: physics::shallow_target_size from its depth, its speed, the bed's slope
+  /// under it and its distance to a nodata cell or the domain's edge, then graded over the neighbour
+  /// grid, so that sizes grow by at most 1 / edge_ratio of the distance: a neighbour cell's size is at
+  /// most the smallest target of its particles, and at most the finest size (an empty cell: dry ground)
+  /// plus 1 / edge_ratio of the distance to any other cell's. So a shore, a front or a single fast
+  /// particle keeps the sizes around it fine, and neighbours never differ by much (the pressure pairs of
+  /// very unequal particles are not balanced). The grid is the step's: the result is the state's, on any
+  /// rank count.
+  void refresh_targets() {
+    const std::size_t cells = static_cast<std::size_t>(m_nbx) * static_cast<std::size_t>(m_nby);
+    const auto n = static_cast<std::int64_t>(m_s.size());
+    m_target.resize(m_s.size());
+    m_split_target.resize(m_s.size());
+    const float g = m_p.gravity;
+#pragma omp parallel for schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) {
+      const std::size_t dem = dem_cell(m_s.x[i], m_s.y[i]);
+      const float speed = std::sqrt(m_s.u[i] * m_s.u[i] + m_s.v[i] * m_s.v[i]);
+      // From the wall itself: the distance between cell centres plus half a cell.
+      const float wall = m_wall_distance[dem] + 0.5f * std::min(m_p.cell_dx, m_p.cell_dy);
+      m_target[i] = physics::shallow_target_size(m_k.adapt, m_s.d[i], speed, g, m_slope[dem], wall);
+      m_split_target[i] = physics::shallow_target_size(m_k.adapt, m_s.d[i], speed, g, m_slope[dem], wall, true);
+    }
+    m_nb_size_field.assign(cells, m_k.coarsest);
+    m_nb_held.assign(cells, 0);
+    std::vector<std::int64_t> held;
+    const physics::ShallowNeighbours nb = neighbours();
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (m_leaving[i]) continue;
+      const std::uint32_t c = nb.cell_of(m_s.x[i], m_s.y[i]);
+      if (!m_nb_held[c]) held.push_back(c);
+      m_nb_held[c] = 1;
+      m_nb_size_field[c] = std::min(m_nb_size_field[c], m_target[i]);
+    }
+    graded_minimum(m_nbx, m_nby, m_nb_size, m_nb_size, held,
+                   [this](int cx, int cy) { return m_nb_held[static_cast<std::size_t>(cy) * m_nbx + cx] != 0; },
+                   1.0f / m_k.adapt.edge_ratio, m_k.resolution, m_nb_size_field);
+    const float within_cell = 0.5f * m_nb_size / m_k.adapt.edge_ratio;
+#pragma omp parallel for schedule(static)
+    for (std::int64_t i = 0; i < n; ++i)
+      m_target[i] = std::min(m_target[i], m_nb_size_field[nb.cell_of(m_s.x[i], m_s.y[i])] + within_cell);
   }
 
   // --- maps -----------------------------------------------------------------------------------------
@@ -705,17 +840,58 @@ private:
     m_cover_fresh = true;
   }
 
+  /// Adaptive: the depth and speed maps (shallow/surface_map.hpp): each particle's water surface, less the bed, on
+  /// the cells its kernel covers and its water can reach, scaled so that the volume under the map is the
+  /// particles' (to rounding). Drawn once per state of the particles (a step, new water or a restore
+  /// invalidates them), in the canonical order of the neighbour grid; over ranks every rank draws the
+  /// whole map from every rank's particles, so each holds what one rank would.
+  void refresh_maps() {
+    if (m_maps_fresh) return;
+    m_maps_fresh = true;
+    if (!m_k.adapt.on) {
+      refresh_splat_maps();
+      return;
+    }
+    if (m_depth_map.nx != m_p.nx || m_depth_map.ny != m_p.ny) {
+      m_depth_map = core::Grid<float>(m_p.nx, m_p.ny, 0.0f);
+      m_speed_map = core::Grid<float>(m_p.nx, m_p.ny, 0.0f);
+    }
+    const NeighbourCells cells_now = neighbour_cells_for(m_comm->max(largest_h()), m_k);
+    if (ranks() == 1) {
+      draw_maps(cells_now);
+      return;
+    }
+    Particles mine = m_s;
+    std::vector<float> ax = m_ax, ay = m_ay;
+    parallel::Writer w;
+    put_particles(w, m_s, m_ax, m_ay);
+    const parallel::Bytes all = m_comm->all_gather(w.take());
+    m_s.clear();
+    m_ax.clear();
+    m_ay.clear();
+    parallel::Reader rd(all);
+    while (!rd.done()) get_particles(rd, m_s, m_ax, m_ay);
+    draw_maps(cells_now);
+    m_s = std::move(mine);
+    m_ax = std::move(ax);
+    m_ay = std::move(ay);
+    m_area.resize(m_s.size());
+    m_cover_fresh = false;
+  }
+  void draw_maps(const NeighbourCells& cells_now) {
+    sort_and_bin(cells_now);
+    refresh_surfaces();
+    m_surface_map.draw(particles_view(), terrain_view(), m_eta.data(), m_k.splat_h, m_k.cell_area, m_depth_map, m_speed_map);
+  }
   /// Each particle's volume spread over the valid cells within 2 h of it whose bed lies below its
   /// surface (so a pond's water stays off its banks), by W normalised to 1: the volume under the map is
   /// the particles' (to rounding). A particle whose kernel meets no such cell centre keeps its volume in
   /// its own cell. A gather per cell, so deterministic. speed: the volume-weighted |u| instead.
-  /// Both maps in one pass, once per state of the particles (a step, new water or a restore invalidates
-  /// them); each rank draws its rows, with its halo, and every rank gets the whole maps.
-  void refresh_maps() {
-    if (m_maps_fresh) return;
+  /// Both maps in one pass; each rank draws its rows, with its halo, and every rank gets the whole maps.
+  /// Without adaptivity (the CUDA backend draws the same).
+  void refresh_splat_maps() {
     m_depth_map = core::Grid<float>(m_p.nx, m_p.ny, 0.0f);
     m_speed_map = core::Grid<float>(m_p.nx, m_p.ny, 0.0f);
-    m_maps_fresh = true;
     if (m_count_all == 0) return;
     const float h_all = m_comm->max(largest_h());
     const float splat_top = std::max(h_all, m_k.splat_h);  // the largest splat_h over every rank
@@ -769,13 +945,18 @@ private:
   }
   /// The splat's smoothing length of particle i [m]: its own h, at least the DEM cell's reach.
   [[nodiscard]] float splat_h(std::int64_t i) const { return std::max(m_s.h[i], m_k.splat_h); }
-  /// The surfaces eta = d + b of the particles where they are now (after a step's drift).
+  /// The surfaces eta = d + b of the particles where they are now (after a step's drift). Adaptive: the
+  /// depth by summation is the water seen through the particle's kernel, so a particle wider than the
+  /// DEM's cells adds the bed seen through the same kernel (a flat lake gives a flat surface over any bed);
+  /// a narrower one, and every particle without adaptivity, the bilinear bed at its centre.
   void refresh_surfaces() {
     m_eta.resize(m_s.size());
     const auto n = static_cast<std::int64_t>(m_s.size());
     const physics::ShallowTerrainView t = terrain_view();
-#pragma omp parallel for schedule(static)
-    for (std::int64_t i = 0; i < n; ++i) m_eta[i] = m_s.d[i] + t.bed_at(m_s.x[i], m_s.y[i]);
+    const float wide = m_k.adapt.on ? 1.5f * std::max(m_p.cell_dx, m_p.cell_dy) : std::numeric_limits<float>::infinity();
+#pragma omp parallel for schedule(dynamic, 256)
+    for (std::int64_t i = 0; i < n; ++i)
+      m_eta[i] = m_s.d[i] + (m_s.h[i] > wide ? physics::smoothed_bed_sampled(t, m_s.x[i], m_s.y[i], m_s.h[i]) : t.bed_at(m_s.x[i], m_s.y[i]));
   }
 
   core::Grid<std::uint8_t> m_valid;
@@ -805,6 +986,17 @@ private:
   float m_h_top = 1;  ///< the largest h of the last depth pass [m], over every rank
   std::vector<float> m_cell_h;  ///< the largest h per neighbour cell [m]
   core::Grid<std::uint8_t> m_near_nodata_wall;  ///< cells within reach of a closed nodata cell
+  // Adaptive resolution (refresh_targets).
+  std::vector<float> m_target;         ///< per particle: its target size [m] (every criterion, graded): the merge's
+  std::vector<float> m_split_target;   ///< per particle: the flow's criteria alone: the split's (after the merge, compacted)
+  std::vector<float> m_slope;          ///< per DEM cell: the bed's slope (rise over run)
+  std::vector<float> m_wall_distance;  ///< per DEM cell: distance to the nearest nodata cell or domain edge [m]
+  std::vector<std::uint8_t> m_nb_held;    ///< per neighbour cell: holds a particle
+  std::vector<float> m_nb_size_field;     ///< per neighbour cell: the graded target size [m]
+  std::vector<float> m_reach_h;        ///< per neighbour cell: refresh_reach_h
+  std::vector<float> m_h_before;       ///< the particles' h before the depth pass (its neighbours read them)
+  float m_edge_reach = 0;              ///< [m] beyond this distance an edge no longer limits a size
+  SurfaceMap m_surface_map;
   int m_nbx = 1, m_nby = 1;
 
   // This rank's share, and the totals over every rank (kept by sync_totals).

@@ -27,6 +27,12 @@ void validate(const ShallowConfig& c) {
   check("shallow.friction_depth_min_m", c.friction_depth_min_m, 1e-7, 1.0, "m");
   check("shallow.split_area", c.split_area, 1.5, 100, "x resolution^2");
   check("shallow.merge_area", c.merge_area, 0.0, c.split_area / 8.0, "x resolution^2 (at most split_area / 8)");
+  check("shallow.coarsest_m", c.coarsest_m, 0.0, 1e5, "m");
+  if (c.coarsest_m > 0 && c.resolution_m > 0 && c.coarsest_m < c.resolution_m) {
+    std::ostringstream msg;
+    msg << "shallow.coarsest_m = " << c.coarsest_m << ": expected at least shallow.resolution_m (" << c.resolution_m << " m), or 0";
+    throw ConfigError(msg.str());
+  }
 }
 
 namespace {
@@ -58,7 +64,21 @@ SolverConstants solver_constants(const terrain::Terrain& t, const ShallowConfig&
   k.cell_area = static_cast<float>(t.dx * t.dy);
   k.resolution = static_cast<float>(c.resolution_m > 0 ? c.resolution_m : std::sqrt(t.dx * t.dy));
   p.h_min = 0.25f * k.resolution;
-  k.h_max = 2.0f * p.smoothing_ratio * k.resolution;
+  k.coarsest = k.resolution;
+  if (c.adaptive) {
+    k.coarsest = static_cast<float>(c.coarsest_m > 0 ? c.coarsest_m : k_default_coarsening * k.resolution);
+    if (k.coarsest < k.resolution) {
+      std::ostringstream msg;
+      msg << "shallow.coarsest_m = " << c.coarsest_m << ": expected at least the finest size, " << k.resolution
+          << " m (shallow.resolution_m, or the DEM cell), or 0";
+      throw ConfigError(msg.str());
+    }
+  }
+  k.adapt = physics::ShallowAdaptParams{c.adaptive && k.coarsest > k.resolution, k.resolution, k.coarsest,
+                                        k_adapt_depth_scale_m, k_adapt_froude_scale, k_adapt_bed_share, k_adapt_edge_ratio,
+                                        k_adapt_wall_ratio, k_adapt_split_froude_factor};
+  k.cell_max = 2.0f * p.smoothing_ratio * k.resolution;
+  k.h_max = 2.0f * p.smoothing_ratio * k.coarsest;
   k.splat_h = 0.6f * std::max(p.cell_dx, p.cell_dy);
   k.birth_volume = static_cast<physics::VolumeCount>(std::llround(c.birth_depth_m * t.dx * t.dy / physics::k_volume_unit_m3));
   if (k.birth_volume == 0) k.birth_volume = 1;
@@ -72,7 +92,7 @@ SolverConstants solver_constants(const terrain::Terrain& t, const ShallowConfig&
 NeighbourCells neighbour_cells_for(float h_top, const SolverConstants& k) {
   NeighbourCells c;
   c.size = std::max({1.25f * h_top, k.splat_h, k.params.h_min});
-  c.size = std::min(std::max(c.size, k.splat_h), std::max(k.h_max, k.splat_h));
+  c.size = std::min(std::max(c.size, k.splat_h), std::max(k.cell_max, k.splat_h));
   c.nx = std::max(1, static_cast<int>(std::ceil(k.width / c.size)));
   c.ny = std::max(1, static_cast<int>(std::ceil(k.height / c.size)));
   return c;
@@ -124,6 +144,8 @@ ShallowConfig config_of(const scenario::Scenario& sc) {
   c.birth_depth_m = sc.sw_birth_depth_m;
   c.smoothing_ratio = sc.sw_smoothing_ratio;
   c.viscosity_alpha = sc.sw_viscosity_alpha;
+  c.adaptive = sc.sw_adaptive;
+  c.coarsest_m = sc.sw_coarsest_m;
   c.edges_open = sc.edges == "open";
   c.nodata_open = sc.nodata == "open";
   return c;

@@ -10,6 +10,7 @@
 #include "core/error.hpp"
 #include "core/grid.hpp"
 #include "physics/shallow_particle.hpp"
+#include "physics/shallow_passes.hpp"
 #include "physics/volume_units.hpp"
 #include "scenario/scenario.hpp"
 #include "shallow/particle_passes.hpp"
@@ -37,7 +38,23 @@ struct ShallowConfig {
   double merge_area = 0.2;            ///< merge a particle whose area falls below this x resolution^2
   bool edges_open = true;             ///< domain edges: outflow (true) or walls
   bool nodata_open = true;            ///< nodata cells: outflow (true) or walls
+  /// Adaptive resolution (docs/shallow.md): each particle's target size follows the flow, between
+  /// resolution_m (the finest) and coarsest_m; false: every particle aims at resolution_m. Off by default
+  /// until a lake at rest stays at rest with mixed sizes (docs/shallow.md, "Adaptive resolution").
+  bool adaptive = false;
+  double coarsest_m = 0.0;            ///< [m] 0 = k_default_coarsening x the finest
 };
+/// shallow.coarsest_m's default, as a multiple of the finest size: 8 cells, so that a lake's inside
+/// carries about 1/64 of the particles it would at the DEM's resolution, while the depth map still draws
+/// it cell by cell (its surface less the bed).
+inline constexpr double k_default_coarsening = 8.0;
+// The target size's constants (physics::ShallowAdaptParams; docs/shallow.md says why these values).
+inline constexpr float k_adapt_depth_scale_m = 0.1f;  ///< [m] water shallower than this stays at the finest size
+inline constexpr float k_adapt_froude_scale = 0.2f;   ///< Froude numbers above this stay at the finest size
+inline constexpr float k_adapt_bed_share = 1.0f;      ///< the bed varies by at most the depth across a particle
+inline constexpr float k_adapt_edge_ratio = 2.0f;     ///< sizes grow by at most half the distance from a dry cell or a finer particle
+inline constexpr float k_adapt_split_froude_factor = 3.0f;  ///< a particle splits for its speed above 3 x froude_scale
+inline constexpr float k_adapt_wall_ratio = 1.0f;     ///< a particle is at most its distance to a wall, nodata or the domain's edge
 
 /// Particles on the host, structure of arrays, in the solver's order.
 struct Particles {
@@ -134,8 +151,11 @@ struct SolverConstants {
   physics::ShallowParams params{};
   float separating_share = 0;  ///< of alpha, for pairs moving apart
   float cell_area = 1;         ///< [m^2] of a DEM cell
-  float resolution = 1;        ///< the spacing the splitting and merging keep
-  float h_max = 1;             ///< the largest smoothing length
+  float resolution = 1;        ///< the finest spacing the splitting and merging keep [m]
+  float coarsest = 1;          ///< the coarsest target size [m] (= resolution without adaptivity)
+  physics::ShallowAdaptParams adapt{};  ///< the target size's criteria
+  float h_max = 1;             ///< the largest smoothing length (2 eta coarsest)
+  float cell_max = 1;          ///< the neighbour grid's largest cell (2 eta resolution): coarse particles search more cells
   float splat_h = 1;           ///< the depth map's smallest smoothing length (0.6 of the larger cell side)
   float width = 1, height = 1; ///< of the domain
   float lattice_norm = 1;      ///< 1 / sum of W over the square lattice: a lattice has its depth exactly

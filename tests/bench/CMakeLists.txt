@@ -18,6 +18,11 @@ add_executable(shallow_bench shallow_bench.cpp ${PROJECT_SOURCE_DIR}/tests/shall
 target_include_directories(shallow_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR})
 target_link_libraries(shallow_bench PRIVATE rainflood_backends rainflood_warnings)
 
+# The depth map's cost against the DEM's size, the water held fixed (the splat and the surface map).
+add_executable(map_bench map_bench.cpp ${PROJECT_SOURCE_DIR}/tests/shallow/shallow_scenes.cpp ${PROJECT_SOURCE_DIR}/tests/sph/sph_scenes.cpp)
+target_include_directories(map_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR})
+target_link_libraries(map_bench PRIVATE rainflood_backends rainflood_warnings)
+
 # The peers' storm on an ESRI ASCII DEM with the shallow-water engine, on either backend (the GPU
 # machine's driver: it has no GDAL).
 add_executable(shallow_dem_run shallow_dem_run.cpp ${PROJECT_SOURCE_DIR}/tests/validation/esri_ascii.cpp)

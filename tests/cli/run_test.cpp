@@ -146,7 +146,7 @@ TEST_P(ResumeEngine, InterruptedAndResumedEqualsUninterrupted) {
   const std::string soil = GetParam().find("_infiltrating") == std::string::npos ? ""
                            : engine == "sph3d" ? " --set infiltration.model=constant --set infiltration.rate_mm_h=20"
                                                : " --set infiltration.model=green_ampt --set infiltration.ks_mm_h=5";
-  // Each long enough to take well over 4 s on 2 cores.
+  // Each interrupted at a simulated time (--stop-at-s), about a third of the way, whatever the machine's speed.
   const std::string args = " --dem " + quoted(dem) + " --set run.engine=" + engine + soil +
                            (engine == "sph3d" ? std::string(soil.empty() ? " --rain-mm-h 200" : " --rain-mm-h 400") + " --rain-hours 0.01 --end-hours 0.05 --output-every-s 20 --spacing-m 0.5"
                                                     " --set sph.expected_depth_m=0.3"
@@ -154,10 +154,12 @@ TEST_P(ResumeEngine, InterruptedAndResumedEqualsUninterrupted) {
                                                                  : " --rain-mm-h 150 --rain-hours 0.2 --end-hours 0.5 --output-every-s 60");
   const auto whole = run_command(k_exe + " run" + args + " --out " + quoted(dir / "whole"));
   ASSERT_EQ(whole.exit_code, 0) << whole.output;
-  // SIGTERM part-way (the run takes well over 4 s on 2 cores), then --resume.
-  const auto cut = run_command("timeout --preserve-status -s TERM 4 " + k_exe + " run" + args + " --out " + quoted(dir / "cut"));
+  // Stopped part-way at a simulated time, as SIGTERM stops it, then --resume.
+  const std::string stop_at = engine == "sph3d" ? "60" : soil.empty() ? "500" : "600";
+  const auto cut = run_command(k_exe + " run" + args + " --stop-at-s " + stop_at + " --out " + quoted(dir / "cut"));
   ASSERT_EQ(cut.exit_code, 130) << "the run must have been interrupted: " << cut.output;
   EXPECT_NE(cut.output.find("--resume"), std::string::npos) << cut.output;
+  EXPECT_NE(cut.output.find("by --stop-at-s " + stop_at), std::string::npos) << cut.output;
   EXPECT_TRUE(std::filesystem::exists(dir / "cut" / "checkpoint.bin"));
   for (const auto& name : k_maps) EXPECT_TRUE(std::filesystem::exists(dir / "cut" / name)) << "products so far: " << name;
   // The report of what it has says it was interrupted, and how to go on.

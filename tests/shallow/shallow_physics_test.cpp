@@ -132,39 +132,14 @@ TEST(ShallowDamBreak, StokerOntoStillWater) {
   s->add_particles(fill_to_surface(t, 0.5, [&](double x, double) { return x < dam ? h0 : h1; }));
   const physics::VolumeTotal start = s->held();
   const long steps = run_until(*s, t_end);
-  const double c0 = std::sqrt(g * h0);
-  auto plateau = [&](double S) { return 0.5 * h1 * (std::sqrt(1 + 8 * S * S / (g * h1)) - 1); };
-  auto mismatch = [&](double S) { return S * (1 - h1 / plateau(S)) - 2 * (c0 - std::sqrt(g * plateau(S))); };
-  double lo = std::sqrt(g * h1), hi = 2 * c0;  // the bore is faster than still water's waves, slower than Ritter's front
-  for (int it = 0; it < 100; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    (mismatch(mid) < 0 ? lo : hi) = mid;
-  }
-  const double S = lo, hm = plateau(S), um = S * (1 - h1 / hm), cm = std::sqrt(g * hm);
+  const test_support::StokerSolution st = test_support::stoker_solution(h0, h1, g);
+  const double S = st.S, hm = st.hm;
   const auto depth = s->depth_map();
-  std::vector<double> along(static_cast<std::size_t>(t.nx()), 0.0);  // mean depth over the width, per column
-  double err = 0, norm = 0;
-  for (int ix = 0; ix < t.nx(); ++ix) {
-    for (int iy = 0; iy < t.ny(); ++iy) along[static_cast<std::size_t>(ix)] += static_cast<double>(depth.at(ix, iy)) / t.ny();
-    const double xi = ((ix + 0.5) * t.dx - dam) / t_end;
-    double exact = h0;
-    if (xi >= S) exact = h1;
-    else if (xi > um - cm) exact = hm;
-    else if (xi > -c0) exact = std::pow(2 * c0 - xi, 2) / (9 * g);
-    err += std::fabs(along[static_cast<std::size_t>(ix)] - exact);
-    norm += exact;
-  }
+  std::vector<double> along;  // mean depth over the width, per column
+  const double l1_error = test_support::column_mean_l1(depth, t.dx, [&](double x) { return st.depth((x - dam) / t_end); }, along);
   // The bore: where the depth passes mid-height, between cell centres, searched from downstream.
-  const double mid_height = 0.5 * (hm + h1);
-  double bore = dam;
-  for (int ix = t.nx() - 1; ix > 0; --ix) {
-    const double a = along[static_cast<std::size_t>(ix - 1)], b = along[static_cast<std::size_t>(ix)];
-    if (a >= mid_height && b < mid_height) {
-      bore = (ix - 0.5 + (a - mid_height) / (a - b)) * t.dx;
-      break;
-    }
-  }
-  const double exact_bore = dam + S * t_end, l1 = err / norm;
+  const double bore = test_support::front_position(along, t.dx, 0.5 * (hm + h1), dam);
+  const double exact_bore = dam + S * t_end, l1 = l1_error;
   std::printf("Stoker: %ld steps, %lld particles; h_m %.4f m (Stoker), bore at %.2f m (Stoker %.2f, S = %.3f m/s), L1 %.4f\n", steps,
               static_cast<long long>(s->particle_count()), hm, bore, exact_bore, S, l1);
   EXPECT_EQ(s->held() + s->outflow(), start);

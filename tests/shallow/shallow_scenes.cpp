@@ -16,6 +16,46 @@ shallow::ShallowConfig closed_config() {
   return c;
 }
 
+StokerSolution stoker_solution(double h0, double h1, double g) {
+  const double c0 = std::sqrt(g * h0);
+  auto plateau = [&](double S) { return 0.5 * h1 * (std::sqrt(1 + 8 * S * S / (g * h1)) - 1); };
+  auto mismatch = [&](double S) { return S * (1 - h1 / plateau(S)) - 2 * (c0 - std::sqrt(g * plateau(S))); };
+  double lo = std::sqrt(g * h1), hi = 2 * c0;  // the bore is faster than still water's waves, slower than Ritter's front
+  for (int it = 0; it < 100; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (mismatch(mid) < 0 ? lo : hi) = mid;
+  }
+  const double S = lo, hm = plateau(S);
+  return {h0, h1, S, hm, S * (1 - h1 / hm), std::sqrt(g * hm), c0, g};
+}
+
+double StokerSolution::depth(double xi) const {
+  if (xi >= S) return h1;
+  if (xi > um - cm) return hm;
+  if (xi > -c0) return std::pow(2 * c0 - xi, 2) / (9 * g);
+  return h0;
+}
+
+double column_mean_l1(const core::Grid<float>& depth, double dx, const std::function<double(double)>& exact, std::vector<double>& along) {
+  along.assign(static_cast<std::size_t>(depth.nx), 0.0);
+  double err = 0, norm = 0;
+  for (int ix = 0; ix < depth.nx; ++ix) {
+    for (int iy = 0; iy < depth.ny; ++iy) along[static_cast<std::size_t>(ix)] += static_cast<double>(depth.at(ix, iy)) / depth.ny;
+    const double e = exact((ix + 0.5) * dx);
+    err += std::fabs(along[static_cast<std::size_t>(ix)] - e);
+    norm += e;
+  }
+  return err / norm;
+}
+
+double front_position(const std::vector<double>& along, double dx, double height, double fallback) {
+  for (std::size_t ix = along.size() - 1; ix > 0; --ix) {
+    const double a = along[ix - 1], b = along[ix];
+    if (a >= height && b < height) return (static_cast<double>(ix) - 0.5 + (a - height) / (a - b)) * dx;
+  }
+  return fallback;
+}
+
 double bed_at(const terrain::Terrain& t, double x, double y) {
   physics::BedView b{t.elevation.data.data(), t.valid.data.data(), nullptr, t.nx(), t.ny(), static_cast<float>(t.dx),
                      static_cast<float>(t.dy)};
