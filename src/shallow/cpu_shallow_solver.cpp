@@ -24,6 +24,7 @@
 #include <limits>
 #include <numeric>
 #include <tuple>
+#include <utility>
 
 #include "parallel/comm.hpp"
 #include "physics/shallow_passes.hpp"
@@ -542,21 +543,20 @@ private:
   void depth_pass() {
     const auto n = static_cast<std::int64_t>(m_s.size());
     const physics::ShallowParticlesView p = particles_view();
-    const physics::ShallowNeighbours nb = neighbours();
     const physics::ShallowTerrainView t = terrain_view();
-    physics::ShallowPassParams pp = pass_params();  // h_hi = the cell size: 2h stays inside the cells searched
+    physics::ShallowPassParams pp = pass_params();  // h_hi: pass_params says
     if (m_k.adapt.on) {
       // The neighbours' h of the last step, and how far they reach, for the pairs' larger kernels.
       m_h_before = m_s.h;
       pp.neighbour_h = m_h_before.data();
       refresh_cell_h();
     }
-    const physics::ShallowNeighbours nb_depth = neighbours();
+    const physics::ShallowNeighbours nb = neighbours();
     if (m_passes) {
       m_passes->depth(p, nb, pp);
     } else {
 #pragma omp parallel for schedule(dynamic, 256)
-      for (std::int64_t i = 0; i < n; ++i) physics::shallow_depth(p, nb_depth, t, m_p, pp, i);
+      for (std::int64_t i = 0; i < n; ++i) physics::shallow_depth(p, nb, t, m_p, pp, i);
     }
     m_h_top = m_comm->max(largest_h());
     refresh_cell_h();
@@ -861,22 +861,15 @@ private:
       draw_maps(cells_now);
       return;
     }
-    Particles mine = m_s;
-    std::vector<float> ax = m_ax, ay = m_ay;
-    parallel::Writer w;
-    put_particles(w, m_s, m_ax, m_ay);
-    const parallel::Bytes all = m_comm->all_gather(w.take());
-    m_s.clear();
-    m_ax.clear();
-    m_ay.clear();
-    parallel::Reader rd(all);
-    while (!rd.done()) get_particles(rd, m_s, m_ax, m_ay);
+    SolverState all = save_state();  // every rank's particles, on every rank (collective)
+    std::swap(m_s, all.particles);
+    std::swap(m_ax, all.ax);
+    std::swap(m_ay, all.ay);
     draw_maps(cells_now);
-    m_s = std::move(mine);
-    m_ax = std::move(ax);
-    m_ay = std::move(ay);
+    std::swap(m_s, all.particles);  // this rank's again, as they were
+    std::swap(m_ax, all.ax);
+    std::swap(m_ay, all.ay);
     m_area.resize(m_s.size());
-    m_cover_fresh = false;
   }
   void draw_maps(const NeighbourCells& cells_now) {
     sort_and_bin(cells_now);

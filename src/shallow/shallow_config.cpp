@@ -27,12 +27,7 @@ void validate(const ShallowConfig& c) {
   check("shallow.friction_depth_min_m", c.friction_depth_min_m, 1e-7, 1.0, "m");
   check("shallow.split_area", c.split_area, 1.5, 100, "x resolution^2");
   check("shallow.merge_area", c.merge_area, 0.0, c.split_area / 8.0, "x resolution^2 (at most split_area / 8)");
-  check("shallow.coarsest_m", c.coarsest_m, 0.0, 1e5, "m");
-  if (c.coarsest_m > 0 && c.resolution_m > 0 && c.coarsest_m < c.resolution_m) {
-    std::ostringstream msg;
-    msg << "shallow.coarsest_m = " << c.coarsest_m << ": expected at least shallow.resolution_m (" << c.resolution_m << " m), or 0";
-    throw ConfigError(msg.str());
-  }
+  check("shallow.coarsest_m", c.coarsest_m, 0.0, 1e5, "m");  // against the finest size in solver_constants, which knows the DEM cell
 }
 
 namespace {
@@ -64,16 +59,13 @@ SolverConstants solver_constants(const terrain::Terrain& t, const ShallowConfig&
   k.cell_area = static_cast<float>(t.dx * t.dy);
   k.resolution = static_cast<float>(c.resolution_m > 0 ? c.resolution_m : std::sqrt(t.dx * t.dy));
   p.h_min = 0.25f * k.resolution;
-  k.coarsest = k.resolution;
-  if (c.adaptive) {
-    k.coarsest = static_cast<float>(c.coarsest_m > 0 ? c.coarsest_m : k_default_coarsening * k.resolution);
-    if (k.coarsest < k.resolution) {
-      std::ostringstream msg;
-      msg << "shallow.coarsest_m = " << c.coarsest_m << ": expected at least the finest size, " << k.resolution
-          << " m (shallow.resolution_m, or the DEM cell), or 0";
-      throw ConfigError(msg.str());
-    }
+  if (c.coarsest_m > 0 && c.coarsest_m < k.resolution) {
+    std::ostringstream msg;
+    msg << "shallow.coarsest_m = " << c.coarsest_m << ": expected at least the finest size, " << k.resolution
+        << " m (shallow.resolution_m, or the DEM cell), or 0";
+    throw ConfigError(msg.str());
   }
+  k.coarsest = !c.adaptive ? k.resolution : static_cast<float>(c.coarsest_m > 0 ? c.coarsest_m : k_default_coarsening * k.resolution);
   k.adapt = physics::ShallowAdaptParams{c.adaptive && k.coarsest > k.resolution, k.resolution, k.coarsest,
                                         k_adapt_depth_scale_m, k_adapt_froude_scale, k_adapt_bed_share, k_adapt_edge_ratio,
                                         k_adapt_wall_ratio, k_adapt_split_froude_factor};

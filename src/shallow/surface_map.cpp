@@ -27,7 +27,6 @@ void SurfaceMap::draw(const physics::ShallowParticlesView& p, const physics::Sha
   for (std::int64_t c : m_wet) depth.data[c] = 0.0f, speed.data[c] = 0.0f;
   m_wet.clear();
   m_touched.clear();
-  m_cut_off = 0;
   auto touch = [&](std::int64_t c) {
     if (m_label[c] != k_untouched) return;
     m_label[c] = k_touched;
@@ -37,7 +36,7 @@ void SurfaceMap::draw(const physics::ShallowParticlesView& p, const physics::Sha
   //    the kernel-summed depth, the volume-weighted surface and speed.
   for (std::int64_t i = 0; i < p.n; ++i) {
     const float xi = p.x[i], yi = p.y[i], ei = eta[i];
-    const float h = physics::max_f(k_draw_h_share * p.h[i], splat_h_min);
+    const float h = physics::max_f(p.h[i], splat_h_min);
     const double vol = p.volume_m3(i);
     const double s = std::sqrt(static_cast<double>(p.u[i]) * p.u[i] + static_cast<double>(p.v[i]) * p.v[i]);
     const std::int64_t own = t.cell_of(xi, yi);
@@ -105,8 +104,6 @@ void SurfaceMap::draw(const physics::ShallowParticlesView& p, const physics::Sha
       depth.data[c] = static_cast<float>(m_sum_eta[c] * volume_sum[static_cast<std::size_t>(k)] / shape_sum[static_cast<std::size_t>(k)]);
       speed.data[c] = m_sum_w[c] > 0 ? static_cast<float>(m_sum_u[c] / m_sum_w[c]) : 0.0f;
       m_wet.push_back(c);
-    } else if (m_sum_eta[c] > 0) {
-      ++m_cut_off;
     }
     m_sum_w[c] = m_sum_eta[c] = m_sum_u[c] = 0.0;
     m_label[c] = k_untouched;

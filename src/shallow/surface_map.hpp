@@ -20,23 +20,15 @@ public:
   /// Redraws `depth` [m] and `speed` [m/s] (whole grids of the DEM's size; cells dry before and now are
   /// left at 0 without being visited) from the particles, in the order given (the sums are taken in that
   /// order, so the same order gives the same bits). eta [m]: each particle's water surface; splat_h_min
-  /// [m]: the smallest smoothing length the kernel is drawn with; cell_area [m^2] of a DEM cell.
+  /// [m]: the smallest smoothing length the kernel is drawn with (each particle with its own h, at least
+  /// that: 0.6 h, at 0.36 of the cost, drew a coarse lake's surface 4 to 8 times less flat); cell_area
+  /// [m^2] of a DEM cell.
   void draw(const physics::ShallowParticlesView& p, const physics::ShallowTerrainView& t, const float* eta, float splat_h_min,
             float cell_area, core::Grid<float>& depth, core::Grid<float>& speed);
-
-  /// Cells the last draw touched (under some particle's kernel), and cells it left wet.
-  [[nodiscard]] std::size_t touched_cells() const { return m_touched.size(); }
-  [[nodiscard]] std::size_t wet_cells() const { return m_wet.size(); }
-  /// Cells under some particle's kernel that the surface lies above, but that no particle's water
-  /// reaches (a pit behind a rim): left dry by the last draw.
-  [[nodiscard]] std::size_t cut_off_cells() const { return m_cut_off; }
 
   /// The largest depth [m] the map may give a cell as a multiple of the kernel-summed depth there: where
   /// a bed hole lies deeper than the water the particles carry over it, the surface alone would overfill it.
   static constexpr double k_depth_cap = 2.0;
-  /// The map draws each particle with this share of its h (at least splat_h_min). 0.6 (0.36 of the
-  /// cells, of the cost) drew a coarse lake's surface 4 to 8 times less flat: it stays at 1.
-  static constexpr float k_draw_h_share = 1.0f;
 
 private:
   int m_nx, m_ny;
@@ -46,7 +38,6 @@ private:
   std::vector<std::uint8_t> m_fed; ///< per cell: 1 where a particle's centre lies
   std::vector<std::int32_t> m_label;  ///< per cell: its wet component, -1 none
   std::vector<std::int64_t> m_touched, m_wet, m_queue;
-  std::size_t m_cut_off = 0;
 };
 
 /// Over a grid of nx x ny cells of dx x dy [m], the largest field v on the cells listed in `members`

@@ -31,9 +31,8 @@ double ms_per_map(int side, bool adaptive, int repeats, long long& particles) {
   for (int k = 0; k < repeats; ++k) {
     s->step(1e-4);  // a new state: the next map is drawn anew
     const auto t0 = Clock::now();
-    const auto depth = s->depth_map();
+    (void)s->depth_map();
     total += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    if (depth.data.empty()) std::printf("no map\n");
   }
   return total / repeats;
 }
