@@ -392,10 +392,11 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   // schedule: it shows the balance of the last step that sampled the maps, taken by all ranks together.
   const bool ranked = world->size() > 1;
   pipeline::WaterBalance shown;
+  double flow_step_s = 0;  // [s] the flow's last sub-step, the stable step of its fastest particle
   auto counts = [&]() {
     const pipeline::WaterBalance b = ranked ? shown : run.balance();
-    return fmt::format("{} particles | water {:.4g} m3 | balance error {:.2g} m3", run.particle_count(),
-                       physics::to_m3(b.held), b.error_m3());
+    return fmt::format("{} particles | flow step {:.3g} s | water {:.4g} m3 | balance error {:.2g} m3", run.particle_count(),
+                       flow_step_s, physics::to_m3(b.held), b.error_m3());
   };
   // A signal reaches the ranks at different steps: they stop together, at the first step any saw it.
   // --stop-at-s stops at the end of the first step that reaches it, without shortening a step, so that a
@@ -409,6 +410,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   while (run.time() < end - 1e-9 && !(stopping = stop_now())) {
     const double dt = run.rain().max_step(std::min({sc.rain_dt_s, next_output - run.time(), end - run.time()}));
     const pipeline::CoupledStep step = run.step(dt);
+    if (step.sph_substeps > 0) flow_step_s = step.sph_dt;
     const bool output_due = run.time() >= next_output - 1e-9;
     if (step.sph_substeps > 0 || output_due) {
       const products::WaterState state = current_state();  // once per step, for the maps and the output

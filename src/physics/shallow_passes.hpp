@@ -515,13 +515,63 @@ RAINFLOOD_HD inline void for_footprint_cells(const ShallowParticlesView& p, cons
 /// when its kernel meets no such cell centre (its volume then stays in its own cell). splat_h [m] is
 /// the particle's splat smoothing length, max(h_i, the DEM cell's reach).
 RAINFLOOD_HD inline float shallow_splat_norm(const ShallowParticlesView& p, const ShallowTerrainView& t, float eta_i, float splat_h, std::int64_t i) {
+  // Row by row over the cells of the disc of radius 2 splat_h (the support), each row's cells in eight
+  // lanes summed apart: the same weights as wendland2d gives the gather, in a loop the compiler
+  // vectorises (q clamped at 2, where the kernel is exactly 0, instead of a branch).
+  const float xi = p.x[i], yi = p.y[i];
+  const float inv_h2 = 1.0f / (splat_h * splat_h);
+  const float radius = 2.0f * splat_h;
+  const int iy0 = max_int(0, static_cast<int>(floorf((yi - radius) / t.dy - 0.5f)) + 1);
+  const int iy1 = min_int(t.ny - 1, static_cast<int>(floorf((yi + radius) / t.dy - 0.5f)));
   float s = 0;
-  t.for_cells_near(p.x[i], p.y[i], 2.0f * splat_h, [&](int ix, int iy, float xc, float yc) {
-    if (!shallow_splat_target(t, eta_i, ix, iy)) return;
-    const float rx = xc - p.x[i], ry = yc - p.y[i];
-    s += wendland2d(rx * rx + ry * ry, splat_h);
-  });
+  for (int iy = iy0; iy <= iy1; ++iy) {
+    const float ry = (static_cast<float>(iy) + 0.5f) * t.dy - yi;
+    const float ry2 = ry * ry;
+    const float chord2 = radius * radius - ry2;
+    if (!(chord2 > 0.0f)) continue;
+    const float half = sqrtf(chord2) + t.dx;  // a cell wider than the chord: the clamp zeroes the rest
+    const int ix0 = max_int(0, static_cast<int>(floorf((xi - half) / t.dx - 0.5f)) + 1);
+    const int ix1 = min_int(t.nx - 1, static_cast<int>(floorf((xi + half) / t.dx - 0.5f)));
+    const std::int64_t row = static_cast<std::int64_t>(iy) * t.nx;
+    float lane[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    auto weight = [&](int ix) {
+      const float rx = (static_cast<float>(ix) + 0.5f) * t.dx - xi;
+      const float q = sqrtf(min_f((rx * rx + ry2) * inv_h2, 4.0f));
+      const float a = 1.0f - 0.5f * q;
+      const float a2 = a * a;
+      const float w = 0.557042300f * inv_h2 * a2 * a2 * (2.0f * q + 1.0f);
+      return (t.valid[row + ix] != 0 && t.bed[row + ix] < eta_i) ? w : 0.0f;
+    };
+    int ix = ix0;
+    for (; ix + 8 <= ix1 + 1; ix += 8)
+      for (int k = 0; k < 8; ++k) lane[k] += weight(ix + k);
+    for (; ix <= ix1; ++ix) lane[0] += weight(ix);
+    s += ((lane[0] + lane[1]) + (lane[2] + lane[3])) + ((lane[4] + lane[5]) + (lane[6] + lane[7]));
+  }
   return s > 0 ? 1.0f / s : 0.0f;
+}
+
+/// The water [m^3] particle j puts on DEM cell c = (ix, iy), centre (xc, yc), by the splat:
+/// V_j W(r, max(h_j, splat_h_min)) norm_j where the cell is one of its targets; a particle without a
+/// footprint (norm 0) puts all of V_j on the valid cell it stands in; 0 elsewhere.
+RAINFLOOD_HD inline double shallow_splat_weight(const ShallowParticlesView& p, const ShallowTerrainView& t, const float* eta, const float* norm,
+                                                float splat_h_min, std::uint32_t j, int ix, int iy, std::int64_t c, float xc, float yc) {
+  double w = 0;
+  if (norm[j] > 0) {
+    const float rx = p.x[j] - xc, ry = p.y[j] - yc, h = max_f(p.h[j], splat_h_min);
+    const float r2 = rx * rx + ry * ry;
+    if (r2 > 4.001f * h * h) return 0.0;  // beyond the support (with a margin for the kernel's own rounding)
+    if (!shallow_splat_target(t, eta[j], ix, iy)) return 0.0;
+    w = static_cast<double>(wendland2d(r2, h)) * norm[j];
+  } else if (t.valid[c] && t.cell_of(p.x[j], p.y[j]) == c) {
+    w = 1.0;
+  }
+  return w * (static_cast<double>(p.volume[j]) * k_volume_unit_m3);
+}
+
+/// |u_j| [m/s] in double, the splat's weight for the speed map.
+RAINFLOOD_HD inline double shallow_splat_speed(const ShallowParticlesView& p, std::uint32_t j) {
+  return sqrt(static_cast<double>(p.u[j]) * p.u[j] + static_cast<double>(p.v[j]) * p.v[j]);
 }
 
 /// The water [m^3] and its |u|-weighted sum [m^4/s] the particles put on DEM cell c by the splat: a
@@ -535,18 +585,33 @@ RAINFLOOD_HD inline void shallow_splat_cell(const ShallowParticlesView& p, const
   vol = 0;
   mom = 0;
   nb.for_reaching(xc, yc, reach_top, [&](std::int64_t b) { return bin_reach[b]; }, [&](std::uint32_t j) {
-    double w = 0;
-    if (norm[j] > 0) {
-      if (!shallow_splat_target(t, eta[j], ix, iy)) return;
-      const float rx = p.x[j] - xc, ry = p.y[j] - yc, h = max_f(p.h[j], splat_h_min);
-      w = static_cast<double>(wendland2d(rx * rx + ry * ry, h)) * norm[j];
-    } else if (t.cell_of(p.x[j], p.y[j]) == c) {
-      w = 1.0;
-    }
-    w *= static_cast<double>(p.volume[j]) * k_volume_unit_m3;
+    const double w = shallow_splat_weight(p, t, eta, norm, splat_h_min, j, ix, iy, c, xc, yc);
+    if (w == 0.0) return;
     vol += w;
-    mom += w * sqrt(static_cast<double>(p.u[j]) * p.u[j] + static_cast<double>(p.v[j]) * p.v[j]);
+    mom += w * shallow_splat_speed(p, j);
   });
+}
+
+/// The same sums as shallow_splat_cell, scattered from particle j onto the DEM cells of rows
+/// [row0, row1): f(c, w) for every cell c where its weight w [m^3] is not 0. Scattering the particles in
+/// their sorted order gives each cell the gather's terms in the gather's order.
+template <class F>
+RAINFLOOD_HD inline void shallow_splat_scatter(const ShallowParticlesView& p, const ShallowTerrainView& t, const float* eta, const float* norm,
+                                               float splat_h_min, std::uint32_t j, int row0, int row1, const F& f) {
+  const float reach = norm[j] > 0 ? 2.0f * max_f(p.h[j], splat_h_min) : 0.5f * max_f(t.dx, t.dy);
+  const float xj = p.x[j], yj = p.y[j];
+  const int ix0 = max_int(0, static_cast<int>(floorf((xj - reach) / t.dx - 0.5f)));
+  const int ix1 = min_int(t.nx - 1, static_cast<int>(floorf((xj + reach) / t.dx - 0.5f)) + 1);
+  const int iy0 = max_int(row0, static_cast<int>(floorf((yj - reach) / t.dy - 0.5f)));
+  const int iy1 = min_int(row1 - 1, static_cast<int>(floorf((yj + reach) / t.dy - 0.5f)) + 1);
+  for (int iy = iy0; iy <= iy1; ++iy) {
+    const float yc = (static_cast<float>(iy) + 0.5f) * t.dy;
+    for (int ix = ix0; ix <= ix1; ++ix) {
+      const std::int64_t c = static_cast<std::int64_t>(iy) * t.nx + ix;
+      const double w = shallow_splat_weight(p, t, eta, norm, splat_h_min, j, ix, iy, c, (static_cast<float>(ix) + 0.5f) * t.dx, yc);
+      if (w != 0.0) f(c, w);
+    }
+  }
 }
 
 /// The most one particle may hold: half the 64-bit count (9.2e6 m3), so that a merge or a rain share

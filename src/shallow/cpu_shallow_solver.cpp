@@ -288,6 +288,7 @@ private:
   /// A merged pair's area stays under this share of the split's area at the smaller target size: its
   /// target must halve before it splits again.
   static constexpr float k_merged_share_of_split = 0.25f;
+  static constexpr int k_splat_bands_per_thread = 8;  ///< the splat's bands of DEM rows per thread (load balance)
 
   [[nodiscard]] int rank() const { return m_comm->rank(); }
   [[nodiscard]] int ranks() const { return m_comm->size(); }
@@ -899,22 +900,49 @@ private:
     const auto ni = static_cast<std::int64_t>(n);
 #pragma omp parallel for schedule(static)
     for (std::int64_t i = 0; i < ni; ++i) norm[i] = physics::shallow_splat_norm(p, t, m_eta[i], splat_h(i), i);
-    // The splat's reach per neighbour cell, 2 max splat_h of its particles, so that a DEM cell visits
-    // only the neighbour cells whose particles can reach it.
-    std::vector<float> bin_reach(m_start.size() - 1, 0.0f);
-    float h_top = m_k.splat_h;
-    for (std::size_t b = 0; b < bin_reach.size(); ++b)
-      for (std::uint32_t j = m_start[b]; j < m_start[b + 1]; ++j) bin_reach[b] = std::max(bin_reach[b], 2.0f * splat_h(j));
-    for (float r : bin_reach) h_top = std::max(h_top, 0.5f * r);
-    const physics::ShallowNeighbours nb = neighbours();
-    const auto cell0 = static_cast<std::int64_t>(my_first_row()) * m_p.nx, cell1 = static_cast<std::int64_t>(my_end_row()) * m_p.nx;
-#pragma omp parallel for schedule(dynamic, 1024)
-    for (std::int64_t c = cell0; c < cell1; ++c) {
-      if (!m_valid.data[c]) continue;
-      double vol = 0, mom = 0;
-      physics::shallow_splat_cell(p, nb, t, m_eta.data(), norm.data(), bin_reach.data(), m_k.splat_h, 2.0f * h_top, c, vol, mom);
-      m_speed_map.data[c] = vol > 0 ? static_cast<float>(mom / vol) : 0.0f;
-      m_depth_map.data[c] = static_cast<float>(vol / m_k.cell_area);
+    float h_top = m_k.splat_h;  // the largest splat h of this rank's particles and its halo
+    for (std::size_t j = 0; j < n; ++j) h_top = std::max(h_top, splat_h(static_cast<std::int64_t>(j)));
+    // The splat scattered: the DEM's rows in bands, and each band adds, in the sorted order, the
+    // particles whose support reaches it, so that every cell gets the gather's terms
+    // (physics::shallow_splat_cell) in the gather's order whatever the thread count. A particle visits
+    // only the cells of its own support, and a band only the box its particles reach: the draw costs
+    // the wet cells, not the DEM.
+    const int row0 = my_first_row(), row1 = my_end_row();
+    const int bands = std::max(1, std::min(row1 - row0, k_splat_bands_per_thread * omp_get_max_threads()));
+    const float reach = 2.0f * h_top + std::max(m_p.cell_dx, m_p.cell_dy);
+#pragma omp parallel for schedule(dynamic, 1)
+    for (int b = 0; b < bands; ++b) {
+      const int band0 = row0 + static_cast<int>(static_cast<std::int64_t>(row1 - row0) * b / bands);
+      const int band1 = row0 + static_cast<int>(static_cast<std::int64_t>(row1 - row0) * (b + 1) / bands);
+      // The neighbour rows whose particles may reach the band (particles are sorted by neighbour cell, row-major).
+      const int by0 = std::clamp(static_cast<int>(std::floor((static_cast<float>(band0) * m_p.cell_dy - reach) / m_nb_size)), 0, m_nby - 1);
+      const int by1 = std::clamp(static_cast<int>(std::floor((static_cast<float>(band1) * m_p.cell_dy + reach) / m_nb_size)), 0, m_nby - 1);
+      const std::uint32_t j0 = m_start[static_cast<std::size_t>(by0) * m_nbx], j1 = m_start[static_cast<std::size_t>(by1 + 1) * m_nbx];
+      if (j0 == j1) continue;
+      float x_lo = std::numeric_limits<float>::infinity(), x_hi = -x_lo;
+      for (std::uint32_t j = j0; j < j1; ++j) x_lo = std::min(x_lo, m_s.x[j]), x_hi = std::max(x_hi, m_s.x[j]);
+      const int col0 = std::clamp(static_cast<int>(std::floor((x_lo - reach) / m_p.cell_dx)), 0, m_p.nx - 1);
+      const int col1 = std::clamp(static_cast<int>(std::floor((x_hi + reach) / m_p.cell_dx)), 0, m_p.nx - 1);
+      const std::size_t width = static_cast<std::size_t>(col1 - col0 + 1);
+      std::vector<double> vol(static_cast<std::size_t>(band1 - band0) * width, 0.0), mom(vol.size(), 0.0);
+      auto at = [&](std::int64_t c) {
+        return static_cast<std::size_t>(c / m_p.nx - band0) * width + static_cast<std::size_t>(c % m_p.nx - col0);
+      };
+      for (std::uint32_t j = j0; j < j1; ++j) {
+        const double speed = physics::shallow_splat_speed(p, j);
+        physics::shallow_splat_scatter(p, t, m_eta.data(), norm.data(), m_k.splat_h, j, band0, band1, [&](std::int64_t c, double w) {
+          vol[at(c)] += w;
+          mom[at(c)] += w * speed;
+        });
+      }
+      for (int iy = band0; iy < band1; ++iy)
+        for (int ix = col0; ix <= col1; ++ix) {
+          const std::int64_t c = static_cast<std::int64_t>(iy) * m_p.nx + ix;
+          const std::size_t k = at(c);
+          if (!m_valid.data[c] || !(vol[k] > 0)) continue;
+          m_speed_map.data[c] = static_cast<float>(mom[k] / vol[k]);
+          m_depth_map.data[c] = static_cast<float>(vol[k] / m_k.cell_area);
+        }
     }
     detach_halo();
     if (ranks() > 1) {

@@ -352,6 +352,46 @@ TEST(ShallowState, ResultsDoNotDependOnTheThreadCount) {
   EXPECT_EQ(one.volume, three.volume);
 }
 
+TEST(ShallowDepthMap, TheSplatHoldsTheParticlesWaterAndIsTheSameOnAnyThreadCount) {
+  // A pond against a nodata block and a thin sheet on a slope, particles of many sizes after some
+  // flow: the depth map (drawn in bands of DEM rows, each cell's terms in the particles' order) puts
+  // exactly their volume on the valid cells and gives the same bits on 1 and 3 threads.
+  auto t = shaped_terrain(90, 70, 1.0, [](double x, double y) { return 0.02 * x + 0.3 * std::sin(0.2 * y) * std::cos(0.15 * x); });
+  for (int iy = 30; iy < 40; ++iy)
+    for (int ix = 20; ix < 26; ++ix) t.valid.at(ix, iy) = 0;
+  auto cfg = closed_config();
+  cfg.nodata_open = false;
+  cfg.resolution_m = 1.5;
+  const shallow::Particles water = fill_to_surface(t, 0.75, [](double x, double) { return x < 30 ? 1.0 : 0.02 * x + 0.03; },
+                                                   [&t](double x, double y) { return t.valid.at(static_cast<int>(x), static_cast<int>(y)) != 0; });
+  auto draw = [&](int threads, double& held_m3) {
+    omp_set_num_threads(threads);
+    auto s = shallow::make_cpu_solver(t, cfg);
+    s->add_particles(water);
+    for (int k = 0; k < 40; ++k) s->step(0.01);
+    held_m3 = physics::to_m3(s->held());
+    return s->depth_map();
+  };
+  const int threads = omp_get_max_threads();
+  double held1 = 0, held3 = 0;
+  const core::Grid<float> one = draw(1, held1), three = draw(3, held3);
+  omp_set_num_threads(threads);
+  double on_map = 0, on_nodata = 0;
+  int wet = 0;
+  for (int iy = 0; iy < one.ny; ++iy)
+    for (int ix = 0; ix < one.nx; ++ix) {
+      const double d = one.at(ix, iy);
+      (t.valid.at(ix, iy) ? on_map : on_nodata) += d;
+      wet += d > 0;
+    }
+  std::printf("depth map: %d wet cells, %.9g m3 on the map, %.9g m3 held\n", wet, on_map, held1);
+  EXPECT_GT(wet, 3000);
+  EXPECT_EQ(on_nodata, 0.0);
+  EXPECT_NEAR(on_map, held1, 1e-5 * held1);  // the map's floats, summed
+  EXPECT_EQ(held1, held3);
+  EXPECT_TRUE(test_support::same_bits(one.data, three.data));
+}
+
 TEST(ShallowConfig, BadValuesNameTheKey) {
   const auto t = shaped_terrain(4, 4, 1.0, [](double, double) { return 0.0; });
   auto cfg = closed_config();
