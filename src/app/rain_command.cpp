@@ -85,11 +85,12 @@ int run_rain(const RainArgs& a, const std::string& command_line) {
   auto model = backends::make_rain_model(backend, std::move(setup), std::move(storm), terrain::dry_surface(terrain),
                                          static_cast<float>(terrain.dx), static_cast<float>(terrain.dy), chosen);
   ensure_output_dir(a.out_dir);
+  // Before the lines below: once they are out, Ctrl-C or SIGTERM stops the run with its products written.
+  install_stop_handlers();
   std::cerr << "rainflood: rain backend " << chosen << "\n";
   std::cerr << fmt::format("rainflood: {} drops, terminal velocity {:.2f} m/s, rain area {:.0f} m2\n",
                            model->setup().drop_count(), model->setup().terminal_velocity_m_s, rain_area);
 
-  install_stop_handlers();
   const double end = a.end_hours * 3600.0;
   Progress progress(end);
   while (model->time() < end - 1e-9 && !stop_requested()) {

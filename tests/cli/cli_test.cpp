@@ -104,12 +104,24 @@ TEST(Cli, InterruptedRainRunWritesWhatItHas) {
                           test_support::quoted(out.path()) + " > " + test_support::quoted(out / "log.txt") + " 2>&1 & echo $!";
   const auto started = test_support::run_command(cmd);
   const int pid = std::stoi(started.output);
-  std::this_thread::sleep_for(std::chrono::seconds(2));
-  ASSERT_EQ(::kill(pid, SIGINT), 0);
-  for (int k = 0; k < 100 && ::kill(pid, 0) == 0; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  EXPECT_NE(::kill(pid, 0), 0) << "the run did not stop";
-  std::ifstream log_in(out / "log.txt");
-  const std::string log((std::istreambuf_iterator<char>(log_in)), {});
+  auto running = [pid] {  // a zombie has ended too (its parent shell is gone; whoever adopted it reaps it)
+    if (::kill(pid, 0) != 0) return false;
+    std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+    const std::string line((std::istreambuf_iterator<char>(stat)), {});
+    const auto close = line.rfind(')');
+    return close == std::string::npos || close + 2 >= line.size() || line[close + 2] != 'Z';
+  };
+  auto log_text = [&] {
+    std::ifstream in(out / "log.txt");
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  // The signal goes once the run says how many drops it has, which it prints after it has taken over
+  // SIGINT: on a fast machine or a loaded one alike (ctest's timeout bounds a run that never says it).
+  while (running() && log_text().find(" drops, terminal velocity ") == std::string::npos)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_EQ(::kill(pid, SIGINT), 0) << "the run ended before it was interrupted: " << log_text();
+  while (running()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const std::string log = log_text();
   EXPECT_NE(log.find("interrupted by signal 2"), std::string::npos) << log;
   std::ifstream in(out / "rain_balance.json");
   const auto j = nlohmann::json::parse(in);
