@@ -13,8 +13,10 @@ add_executable(rainflood
   run_report.cpp
 )
 target_include_directories(rainflood PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
+# zlib: the checkpoints' CRC-32.
+find_package(ZLIB REQUIRED)
 target_link_libraries(rainflood PRIVATE rainflood_gis rainflood_report rainflood_backends CLI11::CLI11 fmt::fmt
-                      nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus rainflood_warnings)
+                      nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus ZLIB::ZLIB rainflood_warnings)
 set_target_properties(rainflood PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 # The preview's subcommands (viewer/app) when the viewer is built; else they say it was not.
 if(RAINFLOOD_HAS_VIEWER)

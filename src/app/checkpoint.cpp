@@ -1,7 +1,13 @@
 #include "app/checkpoint.hpp"
 
+#include <zlib.h>
+
 #include <cstring>
 #include <fstream>
+#include <limits>
+#include <sstream>
+
+#include <fmt/format.h>
 
 #include "core/error.hpp"
 #include "gis/atomic_file.hpp"
@@ -9,11 +15,12 @@
 namespace rainflood::app {
 namespace {
 
-constexpr char k_magic[8] = {'R', 'F', 'C', 'K', '0', '0', '0', '4'};
+constexpr char k_magic[8] = {'R', 'F', 'C', 'K', '0', '0', '0', '5'};
+constexpr char k_magic_family[4] = {'R', 'F', 'C', 'K'};
 
 class Out {
 public:
-  explicit Out(std::ofstream& f) : m_f(f) {}
+  explicit Out(std::ostream& f) : m_f(f) {}
   template <class T>
   void pod(const T& v) { m_f.write(reinterpret_cast<const char*>(&v), sizeof(T)); }
   template <class T>
@@ -30,12 +37,12 @@ public:
   }
 
 private:
-  std::ofstream& m_f;
+  std::ostream& m_f;
 };
 
 class In {
 public:
-  In(std::ifstream& f, std::string where) : m_f(f), m_where(std::move(where)) {}
+  In(std::istream& f, std::string where) : m_f(f), m_where(std::move(where)) {}
   template <class T>
   void pod(T& v) {
     m_f.read(reinterpret_cast<char*>(&v), sizeof(T));
@@ -63,7 +70,7 @@ public:
   }
 
 private:
-  std::ifstream& m_f;
+  std::istream& m_f;
   std::string m_where;
 };
 
@@ -79,6 +86,8 @@ void batch(IO& io, Batch& b) {
 
 template <class IO, class C>
 void fields(IO& io, C& c) {
+  io.pod(c.owner.dem_crc);
+  io.pod(c.owner.scenario_crc);
   auto& e = c.engine;
   io.str(e.engine);
   batch(io, e.rain.drops);
@@ -132,34 +141,85 @@ void fields(IO& io, C& c) {
 
 }  // namespace
 
+std::uint32_t crc32_of(const void* data, std::size_t bytes, std::uint32_t crc) {
+  auto* p = static_cast<const Bytef*>(data);
+  uLong c = crc;
+  while (bytes > 0) {  // zlib takes at most a uInt at a time
+    const auto chunk = static_cast<uInt>(std::min<std::size_t>(bytes, std::numeric_limits<uInt>::max()));
+    c = crc32(c, p, chunk);
+    p += chunk;
+    bytes -= chunk;
+  }
+  return static_cast<std::uint32_t>(c);
+}
+
+std::uint32_t terrain_crc(const terrain::Terrain& t) {
+  const std::int64_t size[2] = {t.nx(), t.ny()};
+  const double cell[2] = {t.dx, t.dy};
+  std::uint32_t c = crc32_of(size, sizeof(size));
+  c = crc32_of(cell, sizeof(cell), c);
+  c = crc32_of(t.elevation.data.data(), t.elevation.data.size() * sizeof(float), c);
+  return crc32_of(t.valid.data.data(), t.valid.data.size(), c);
+}
+
 void write_checkpoint(const std::filesystem::path& path, const Checkpoint& c) {
+  std::ostringstream body(std::ios::binary);
+  Out out(body);
+  fields(out, const_cast<Checkpoint&>(c));
+  out.pod(static_cast<std::uint64_t>(c.balance_rows.size()));
+  for (const auto& r : c.balance_rows) out.str(r);
+  const std::string bytes = body.str();
+  const std::uint32_t crc = crc32_of(bytes.data(), bytes.size());
   gis::AtomicFile file(path);
   {
     std::ofstream f(file.temp_path(), std::ios::binary);
     f.write(k_magic, sizeof(k_magic));
-    Out out(f);
-    fields(out, const_cast<Checkpoint&>(c));
-    out.pod(static_cast<std::uint64_t>(c.balance_rows.size()));
-    for (const auto& r : c.balance_rows) out.str(r);
+    f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    f.write(reinterpret_cast<const char*>(&crc), sizeof(crc));
+    f.flush();
     if (!f) throw IoError("run: cannot write the checkpoint '" + path.string() + "'");
   }
   file.commit();
 }
 
-Checkpoint read_checkpoint(const std::filesystem::path& path) {
+Checkpoint read_checkpoint(const std::filesystem::path& path, const CheckpointOwner& expected) {
+  const std::string where = "--resume: '" + path.string() + "'";
   std::ifstream f(path, std::ios::binary);
-  if (!f) throw ConfigError("--resume: '" + path.string() + "': no checkpoint (was the run interrupted?)");
-  char magic[8];
-  f.read(magic, sizeof(magic));
-  if (!f || std::memcmp(magic, k_magic, sizeof(magic)) != 0)
-    throw ConfigError("--resume: '" + path.string() + "' is not a rainflood checkpoint of this version");
+  if (!f) throw ConfigError(where + ": no checkpoint (was the run interrupted?)");
+  std::string file((std::istreambuf_iterator<char>(f)), {});
+  if (file.size() < sizeof(k_magic) || std::memcmp(file.data(), k_magic_family, sizeof(k_magic_family)) != 0)
+    throw ConfigError(where + " is not a rainflood checkpoint");
+  if (std::memcmp(file.data(), k_magic, sizeof(k_magic)) != 0)
+    throw ConfigError(where + " is a checkpoint of another rainflood version (format " + file.substr(4, 4) + ", this one reads " +
+                      std::string(k_magic + 4, 4) + "): run it again from the start");
+  if (file.size() < sizeof(k_magic) + 2 * sizeof(std::uint32_t) + sizeof(std::uint32_t))
+    throw ConfigError(where + ": checkpoint is truncated");
+  const std::size_t body_bytes = file.size() - sizeof(k_magic) - sizeof(std::uint32_t);
+  std::uint32_t stored = 0;
+  std::memcpy(&stored, file.data() + sizeof(k_magic) + body_bytes, sizeof(stored));
+  const std::uint32_t actual = crc32_of(file.data() + sizeof(k_magic), body_bytes);
+  if (actual != stored)
+    throw ConfigError(fmt::format("{}: checkpoint is damaged or truncated (CRC-32 {:08x} of its bytes, {:08x} recorded): run it again from the start",
+                                  where, actual, stored));
+  file.resize(sizeof(k_magic) + body_bytes);
+  file.erase(0, sizeof(k_magic));
+  std::istringstream body(std::move(file), std::ios::binary);
   Checkpoint c;
-  In in(f, "--resume: '" + path.string() + "'");
-  fields(in, c);
+  In all(body, where);
+  all.pod(c.owner.dem_crc);
+  all.pod(c.owner.scenario_crc);
+  if (c.owner.dem_crc != expected.dem_crc)
+    throw ConfigError(fmt::format("{}: checkpoint was written for another DEM (CRC-32 {:08x}; the scenario's DEM now reads {:08x})", where,
+                                  c.owner.dem_crc, expected.dem_crc));
+  if (c.owner.scenario_crc != expected.scenario_crc)
+    throw ConfigError(fmt::format("{}: checkpoint was written for another scenario (CRC-32 {:08x}; scenario_as_run.toml beside it is {:08x}: was it edited?)",
+                                  where, c.owner.scenario_crc, expected.scenario_crc));
+  body.seekg(0);
+  fields(all, c);
   std::uint64_t rows = 0;
-  in.pod(rows);
+  all.pod(rows);
   c.balance_rows.resize(rows);
-  for (auto& r : c.balance_rows) in.str(r);
+  for (auto& r : c.balance_rows) all.str(r);
   return c;
 }
 

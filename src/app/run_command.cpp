@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <fstream>
 #include <filesystem>
 #include <iostream>
 
@@ -51,6 +52,13 @@ constexpr const char* k_checkpoint = "checkpoint.bin";
 constexpr const char* k_balance_header =
     "time_s,rain_in_m3,inflow_in_m3,water_held_m3,outflow_m3,counter_remainder_m3,error_m3,rain_in_flight_m3,"
     "rain_outside_m3,depth_volume_m3,depth_to_sph_volume_ratio,wet_area_m2,max_depth_m,infiltrated_m3";
+
+/// The bytes of a file that build_scenario has read already.
+std::string read_text_file(const fs::path& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw ConfigError("--resume: cannot read '" + path.string() + "'");
+  return std::string((std::istreambuf_iterator<char>(f)), {});
+}
 
 scenario::Scenario build_scenario(const RunArgs& a) {
   scenario::Scenario s;
@@ -321,8 +329,13 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   double wall_before = 0;
   std::unique_ptr<gis::NetcdfSeriesWriter> nc;  // rank 0's
   std::size_t slices = 0;                       // in flood.nc
+  // What the checkpoints belong to: this DEM, and the scenario_as_run.toml of this folder as written.
+  CheckpointOwner owner;
+  owner.dem_crc = terrain_crc(terrain);
+  const std::string scenario_text = resuming ? read_text_file(out / k_scenario_as_run) : scenario::to_toml(sc);
+  owner.scenario_crc = crc32_of(scenario_text.data(), scenario_text.size());
   if (resuming) {
-    resume = read_checkpoint(out / k_checkpoint);
+    resume = read_checkpoint(out / k_checkpoint, owner);
     run.restore_state(resume.engine);
     maps.restore_state(resume.maps);
     next_output = resume.next_output_s;
@@ -338,7 +351,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   } else if (writer) {
     nc = std::make_unique<gis::NetcdfSeriesWriter>(out / "flood.nc", dem.info.grid, nc_vars, nc_opt);
     nc->write_static("elevation", dem.elevation_on_input);
-    gis::write_file_atomically(out / k_scenario_as_run, scenario::to_toml(sc));
+    gis::write_file_atomically(out / k_scenario_as_run, scenario_text);
   }
 
   auto to_input = [&](const core::Grid<float>& g) { return dem.transfer.to_input(g, gis::Resampling::Bilinear); };
@@ -373,6 +386,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   };
   auto checkpoint = [&](double wall_now) {
     Checkpoint c;
+    c.owner = owner;
     c.engine = run.save_state();  // every rank's particles, gathered (collective)
     if (!writer) return;
     c.maps = maps.save_state();

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <sstream>
 
@@ -184,6 +185,71 @@ TEST_P(ResumeEngine, InterruptedAndResumedEqualsUninterrupted) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Engines, ResumeEngine, ::testing::Values("shallow", "sph3d", "shallow_infiltrating", "sph3d_infiltrating"));
+
+TEST(Run, ADamagedOrForeignCheckpointIsRefusedAndTheFolderKept) {
+  // A run cut at a simulated time, on a copy of the DEM; then each copy of its folder spoiled in one way.
+  // Every --resume is refused with a one-line error that says which, and leaves the folder as it was.
+  TempDir dir("run_checkpoint_check");
+  const auto dem = dir / "dem.tif";
+  std::filesystem::copy_file(k_valley, dem);
+  const auto cut = run_command(k_exe + " run --dem " + quoted(dem) + " --rain-mm-h 100 --rain-hours 0.1 --end-hours 0.4 --output-every-s 60"
+                               " --stop-at-s 300 --out " + quoted(dir / "cut"));
+  ASSERT_EQ(cut.exit_code, 130) << cut.output;
+  const std::string intact = read_text(dir / "cut" / "checkpoint.bin");
+  ASSERT_GT(intact.size(), 20000u);
+  auto spoiled = [&](const std::string& name, const std::function<void(const std::filesystem::path&)>& spoil) {
+    const auto folder = dir / name;
+    std::filesystem::copy(dir / "cut", folder, std::filesystem::copy_options::recursive);
+    spoil(folder);
+    return folder;
+  };
+  auto write_bytes = [](const std::filesystem::path& p, const std::string& bytes) {
+    std::ofstream f(p, std::ios::binary | std::ios::trunc);
+    f << bytes;
+  };
+  auto expect_refused = [&](const std::filesystem::path& folder, const std::string& says) {
+    SCOPED_TRACE(folder.filename().string());
+    const std::string checkpoint = read_text(folder / "checkpoint.bin"), balance = read_text(folder / "mass_balance.csv");
+    const auto r = run_command(k_exe + " run --resume " + quoted(folder));
+    EXPECT_NE(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find(says), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("checkpoint.bin"), std::string::npos) << "the error names the file: " << r.output;
+    EXPECT_EQ(read_text(folder / "checkpoint.bin"), checkpoint) << "the checkpoint is left as it was";
+    EXPECT_EQ(read_text(folder / "mass_balance.csv"), balance) << "the products are left as they were";
+  };
+  // Seven bytes overwritten, at the start of the state, in its middle and near its end.
+  for (const std::size_t offset : {std::size_t{16}, intact.size() / 2, intact.size() - 12}) {
+    const auto folder = spoiled("bytes_" + std::to_string(offset), [&](const std::filesystem::path& f) {
+      std::string bytes = intact;
+      for (std::size_t k = 0; k < 7; ++k) bytes[offset + k] = static_cast<char>(bytes[offset + k] ^ 0x5a);
+      write_bytes(f / "checkpoint.bin", bytes);
+    });
+    expect_refused(folder, "checkpoint is damaged");
+  }
+  expect_refused(spoiled("truncated", [&](const std::filesystem::path& f) { write_bytes(f / "checkpoint.bin", intact.substr(0, intact.size() / 3)); }),
+                 "damaged or truncated");
+  expect_refused(spoiled("old_version", [&](const std::filesystem::path& f) {
+                   std::string bytes = intact;
+                   bytes.replace(4, 4, "0004");
+                   write_bytes(f / "checkpoint.bin", bytes);
+                 }),
+                 "another rainflood version");
+  expect_refused(spoiled("edited_scenario", [&](const std::filesystem::path& f) {
+                   write_bytes(f / "scenario_as_run.toml", read_text(f / "scenario_as_run.toml") + "\n# edited\n");
+                 }),
+                 "another scenario");
+  // The DEM changed under the folder: the same grid, every elevation 1 m higher.
+  const auto other_dem = spoiled("other_dem", [&](const std::filesystem::path&) {});
+  gis::DemReadOptions header_only;
+  header_only.metadata_only = true;
+  const core::GeoGrid g = gis::read_dem(dem, header_only).info.grid;
+  core::Grid<float> raised(g.nx, g.ny);
+  raised.data = band_values(dem);
+  for (float& z : raised.data) z += 1.0f;
+  std::filesystem::remove(dem);
+  gis::write_geotiff(dem, raised, g, {});
+  expect_refused(other_dem, "another DEM");
+}
 
 TEST(Run, AManningRasterDecidesTheRoughnessOverTheScenarioN) {
   // Two runs of the same storm: smooth raster (n = 0.01) under a rough key (0.3), and the reverse. If
