@@ -15,18 +15,18 @@
 namespace rainflood::app {
 namespace {
 
-constexpr char k_magic[8] = {'R', 'F', 'C', 'K', '0', '0', '0', '5'};
-constexpr char k_magic_family[4] = {'R', 'F', 'C', 'K'};
+constexpr char k_magic[8] = {'R', 'F', 'C', 'K', '0', '0', '0', '5'};  ///< "RFCK" and the format
 
+/// Writes the fields and keeps the CRC-32 of every byte written.
 class Out {
 public:
   explicit Out(std::ostream& f) : m_f(f) {}
   template <class T>
-  void pod(const T& v) { m_f.write(reinterpret_cast<const char*>(&v), sizeof(T)); }
+  void pod(const T& v) { bytes(&v, sizeof(T)); }
   template <class T>
   void vec(const std::vector<T>& v) {
     pod(static_cast<std::uint64_t>(v.size()));
-    if (!v.empty()) m_f.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+    if (!v.empty()) bytes(v.data(), v.size() * sizeof(T));
   }
   void str(const std::string& s) { vec(std::vector<char>(s.begin(), s.end())); }
   template <class T>
@@ -35,9 +35,15 @@ public:
     pod(g.ny);
     vec(g.data);
   }
+  [[nodiscard]] std::uint32_t crc() const { return m_crc; }
 
 private:
+  void bytes(const void* data, std::size_t n) {
+    m_f.write(static_cast<const char*>(data), static_cast<std::streamsize>(n));
+    m_crc = crc32_of(data, n, m_crc);
+  }
   std::ostream& m_f;
+  std::uint32_t m_crc = 0;
 };
 
 class In {
@@ -163,18 +169,15 @@ std::uint32_t terrain_crc(const terrain::Terrain& t) {
 }
 
 void write_checkpoint(const std::filesystem::path& path, const Checkpoint& c) {
-  std::ostringstream body(std::ios::binary);
-  Out out(body);
-  fields(out, const_cast<Checkpoint&>(c));
-  out.pod(static_cast<std::uint64_t>(c.balance_rows.size()));
-  for (const auto& r : c.balance_rows) out.str(r);
-  const std::string bytes = body.str();
-  const std::uint32_t crc = crc32_of(bytes.data(), bytes.size());
   gis::AtomicFile file(path);
   {
     std::ofstream f(file.temp_path(), std::ios::binary);
     f.write(k_magic, sizeof(k_magic));
-    f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    Out out(f);
+    fields(out, const_cast<Checkpoint&>(c));
+    out.pod(static_cast<std::uint64_t>(c.balance_rows.size()));
+    for (const auto& r : c.balance_rows) out.str(r);
+    const std::uint32_t crc = out.crc();
     f.write(reinterpret_cast<const char*>(&crc), sizeof(crc));
     f.flush();
     if (!f) throw IoError("run: cannot write the checkpoint '" + path.string() + "'");
@@ -187,7 +190,7 @@ Checkpoint read_checkpoint(const std::filesystem::path& path, const CheckpointOw
   std::ifstream f(path, std::ios::binary);
   if (!f) throw ConfigError(where + ": no checkpoint (was the run interrupted?)");
   std::string file((std::istreambuf_iterator<char>(f)), {});
-  if (file.size() < sizeof(k_magic) || std::memcmp(file.data(), k_magic_family, sizeof(k_magic_family)) != 0)
+  if (file.size() < sizeof(k_magic) || std::memcmp(file.data(), k_magic, 4) != 0)
     throw ConfigError(where + " is not a rainflood checkpoint");
   if (std::memcmp(file.data(), k_magic, sizeof(k_magic)) != 0)
     throw ConfigError(where + " is a checkpoint of another rainflood version (format " + file.substr(4, 4) + ", this one reads " +
@@ -205,21 +208,18 @@ Checkpoint read_checkpoint(const std::filesystem::path& path, const CheckpointOw
   file.erase(0, sizeof(k_magic));
   std::istringstream body(std::move(file), std::ios::binary);
   Checkpoint c;
-  In all(body, where);
-  all.pod(c.owner.dem_crc);
-  all.pod(c.owner.scenario_crc);
+  In in(body, where);
+  fields(in, c);
+  std::uint64_t rows = 0;
+  in.pod(rows);
+  c.balance_rows.resize(rows);
+  for (auto& r : c.balance_rows) in.str(r);
   if (c.owner.dem_crc != expected.dem_crc)
     throw ConfigError(fmt::format("{}: checkpoint was written for another DEM (CRC-32 {:08x}; the scenario's DEM now reads {:08x})", where,
                                   c.owner.dem_crc, expected.dem_crc));
   if (c.owner.scenario_crc != expected.scenario_crc)
     throw ConfigError(fmt::format("{}: checkpoint was written for another scenario (CRC-32 {:08x}; scenario_as_run.toml beside it is {:08x}: was it edited?)",
                                   where, c.owner.scenario_crc, expected.scenario_crc));
-  body.seekg(0);
-  fields(all, c);
-  std::uint64_t rows = 0;
-  all.pod(rows);
-  c.balance_rows.resize(rows);
-  for (auto& r : c.balance_rows) all.str(r);
   return c;
 }
 

@@ -516,8 +516,7 @@ RAINFLOOD_HD inline void for_footprint_cells(const ShallowParticlesView& p, cons
 /// the particle's splat smoothing length, max(h_i, the DEM cell's reach).
 RAINFLOOD_HD inline float shallow_splat_norm(const ShallowParticlesView& p, const ShallowTerrainView& t, float eta_i, float splat_h, std::int64_t i) {
   // Row by row over the cells of the disc of radius 2 splat_h (the support), each row's cells in eight
-  // lanes summed apart: the same weights as wendland2d gives the gather, in a loop the compiler
-  // vectorises (q clamped at 2, where the kernel is exactly 0, instead of a branch).
+  // lanes summed apart: the weights the gather gives (wendland2d), in a fixed order.
   const float xi = p.x[i], yi = p.y[i];
   const float inv_h2 = 1.0f / (splat_h * splat_h);
   const float radius = 2.0f * splat_h;
@@ -529,17 +528,14 @@ RAINFLOOD_HD inline float shallow_splat_norm(const ShallowParticlesView& p, cons
     const float ry2 = ry * ry;
     const float chord2 = radius * radius - ry2;
     if (!(chord2 > 0.0f)) continue;
-    const float half = sqrtf(chord2) + t.dx;  // a cell wider than the chord: the clamp zeroes the rest
+    const float half = sqrtf(chord2) + t.dx;  // a cell wider than the chord: the kernel is 0 beyond the support
     const int ix0 = max_int(0, static_cast<int>(floorf((xi - half) / t.dx - 0.5f)) + 1);
     const int ix1 = min_int(t.nx - 1, static_cast<int>(floorf((xi + half) / t.dx - 0.5f)));
     const std::int64_t row = static_cast<std::int64_t>(iy) * t.nx;
     float lane[8] = {0, 0, 0, 0, 0, 0, 0, 0};
     auto weight = [&](int ix) {
       const float rx = (static_cast<float>(ix) + 0.5f) * t.dx - xi;
-      const float q = sqrtf(min_f((rx * rx + ry2) * inv_h2, 4.0f));
-      const float a = 1.0f - 0.5f * q;
-      const float a2 = a * a;
-      const float w = 0.557042300f * inv_h2 * a2 * a2 * (2.0f * q + 1.0f);
+      const float w = wendland2d_inv(rx * rx + ry2, inv_h2);
       return (t.valid[row + ix] != 0 && t.bed[row + ix] < eta_i) ? w : 0.0f;
     };
     int ix = ix0;

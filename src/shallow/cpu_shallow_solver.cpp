@@ -880,7 +880,8 @@ private:
   /// Each particle's volume spread over the valid cells within 2 h of it whose bed lies below its
   /// surface (so a pond's water stays off its banks), by W normalised to 1: the volume under the map is
   /// the particles' (to rounding). A particle whose kernel meets no such cell centre keeps its volume in
-  /// its own cell. A gather per cell, so deterministic. speed: the volume-weighted |u| instead.
+  /// its own cell. Scattered in bands of DEM rows, each cell's terms in the particles' sorted order, so
+  /// deterministic on any thread count. speed: the volume-weighted |u| instead.
   /// Both maps in one pass; each rank draws its rows, with its halo, and every rank gets the whole maps.
   /// Without adaptivity (the CUDA backend draws the same).
   void refresh_splat_maps() {
@@ -900,8 +901,6 @@ private:
     const auto ni = static_cast<std::int64_t>(n);
 #pragma omp parallel for schedule(static)
     for (std::int64_t i = 0; i < ni; ++i) norm[i] = physics::shallow_splat_norm(p, t, m_eta[i], splat_h(i), i);
-    float h_top = m_k.splat_h;  // the largest splat h of this rank's particles and its halo
-    for (std::size_t j = 0; j < n; ++j) h_top = std::max(h_top, splat_h(static_cast<std::int64_t>(j)));
     // The splat scattered: the DEM's rows in bands, and each band adds, in the sorted order, the
     // particles whose support reaches it, so that every cell gets the gather's terms
     // (physics::shallow_splat_cell) in the gather's order whatever the thread count. A particle visits
@@ -909,7 +908,7 @@ private:
     // the wet cells, not the DEM.
     const int row0 = my_first_row(), row1 = my_end_row();
     const int bands = std::max(1, std::min(row1 - row0, k_splat_bands_per_thread * omp_get_max_threads()));
-    const float reach = 2.0f * h_top + std::max(m_p.cell_dx, m_p.cell_dy);
+    const float reach = 2.0f * splat_top + std::max(m_p.cell_dx, m_p.cell_dy);
 #pragma omp parallel for schedule(dynamic, 1)
     for (int b = 0; b < bands; ++b) {
       const int band0 = row0 + static_cast<int>(static_cast<std::int64_t>(row1 - row0) * b / bands);
