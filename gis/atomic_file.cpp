@@ -1,5 +1,8 @@
 #include "atomic_file.hpp"
 
+#include <cerrno>
+#include <cstring>
+
 #include <unistd.h>
 
 #include <fstream>
@@ -30,12 +33,18 @@ void AtomicFile::commit() {
   m_committed = true;
 }
 
+std::string system_reason() {
+  return errno != 0 ? std::string(" (") + std::strerror(errno) + ")" : std::string();
+}
+
 void write_file_atomically(const std::filesystem::path& path, const std::string& bytes) {
   AtomicFile file(path);
   {
+    errno = 0;
     std::ofstream o(file.temp_path(), std::ios::binary);
     o.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    if (!o) throw IoError("gis: cannot write '" + file.temp_path().string() + "'");
+    o.close();  // the last buffer is written here: a full disk shows now, not after the rename
+    if (!o) throw IoError("gis: cannot write '" + file.temp_path().string() + "'" + system_reason());
   }
   file.commit();
 }

@@ -24,6 +24,9 @@ private:
   bool m_committed = false;
 };
 
+/// " (the system's reason)" from errno after a failed write, e.g. " (File too large)"; empty if errno is 0.
+std::string system_reason();
+
 /// Writes `bytes` to `path` through an AtomicFile. Throws IoError if the write or the rename fails.
 void write_file_atomically(const std::filesystem::path& path, const std::string& bytes);
 

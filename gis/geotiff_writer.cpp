@@ -48,6 +48,7 @@ void write_geotiff(const std::filesystem::path& path, const core::Grid<float>& v
       cog->CreateCopy(out.temp_path().c_str(), staging.get(), FALSE, const_cast<char**>(create_options), nullptr, nullptr));
   if (!written) throw IoError("gis::write_geotiff: cannot write '" + path.string() + "' (" + last_gdal_error() + ")");
   written.reset();  // flush and close before the rename
+  if (CPLGetLastErrorType() >= CE_Failure) throw IoError("gis::write_geotiff: cannot write '" + path.string() + "' (" + last_gdal_error() + system_reason() + ")");
   out.commit();
 }
 

@@ -3,7 +3,9 @@
 #include <netcdf.h>
 #include <ogr_spatialref.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 
 #include "atomic_file.hpp"
 #include "core/error.hpp"
@@ -31,8 +33,11 @@ public:
   }
   [[nodiscard]] int id() const { return m_id; }
   void check(int rc, const std::string& what) const {
-    if (rc != NC_NOERR)
-      throw IoError("gis::netcdf: '" + m_path.string() + "': " + what + " failed: " + nc_strerror(rc));
+    if (rc == NC_NOERR) return;
+    const int os = errno;  // HDF5 reports a full disk as "HDF error"; the system's reason says which
+    const bool space = os == ENOSPC || os == EFBIG || os == EDQUOT;
+    throw IoError("gis::netcdf: '" + m_path.string() + "': " + what + " failed: " + nc_strerror(rc) +
+                  (space ? std::string(" (") + std::strerror(os) + ")" : std::string()));
   }
   void text(int var, const std::string& name, const std::string& value) const {
     check(nc_put_att_text(m_id, var, name.c_str(), value.size(), value.c_str()), "attribute " + name);
@@ -196,7 +201,24 @@ NetcdfSeriesWriter::NetcdfSeriesWriter(std::filesystem::path path, const core::G
   out.commit();
 }
 
+void NetcdfSeriesWriter::in_place(const std::function<void()>& write) {
+  try {
+    write();
+  } catch (const IoError& e) {
+    // NetCDF-4 (HDF5) writes in place: after a failed write the file may not open any more. It leaves
+    // its final name, so that no half-written flood.nc is taken for a whole one.
+    const std::filesystem::path aside = m_path.string() + ".damaged";
+    std::error_code ec;
+    std::filesystem::rename(m_path, aside, ec);
+    throw IoError(std::string(e.what()) + (ec ? std::string() : "; the file is kept as '" + aside.string() + "'"));
+  }
+}
+
 void NetcdfSeriesWriter::write_static(const std::string& name, const core::Grid<float>& values) {
+  in_place([&] { write_static_in_place(name, values); });
+}
+
+void NetcdfSeriesWriter::write_static_in_place(const std::string& name, const core::Grid<float>& values) {
   NcFile nc(m_path, false);
   const auto buffer = with_fill(values, m_options.fill_value);
   nc.check(nc_put_var_float(nc.id(), nc.var_id(name), buffer.data()), "write " + name);
@@ -224,6 +246,10 @@ void NetcdfSeriesWriter::append(double time_s, const std::vector<const core::Gri
   if (m_slices > 0 && !(time_s > m_last_time))
     throw IoError("gis::netcdf: '" + m_path.string() + "': time " + std::to_string(time_s) +
                   " s does not follow the last slice at " + std::to_string(m_last_time) + " s");
+  in_place([&] { append_in_place(time_s, slices); });
+}
+
+void NetcdfSeriesWriter::append_in_place(double time_s, const std::vector<const core::Grid<float>*>& slices) {
   NcFile nc(m_path, false);
   const size_t t = m_slices;
   size_t k = 0;

@@ -1,6 +1,7 @@
 #pragma once
 // CF-1.8 NetCDF-4 time series on a raster grid: dims (time, y, x), slices appended during a run.
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,12 @@ public:
   [[nodiscard]] const std::filesystem::path& path() const { return m_path; }
 
 private:
+  /// Runs a write into the file in place; if it fails, the file is renamed to "<name>.damaged" and
+  /// the IoError says so.
+  void in_place(const std::function<void()>& write);
+  void write_static_in_place(const std::string& name, const core::Grid<float>& values);
+  void append_in_place(double time_s, const std::vector<const core::Grid<float>*>& slices);
+
   std::filesystem::path m_path;
   core::GeoGrid m_grid;
   std::vector<NetcdfVariable> m_variables;

@@ -8,6 +8,7 @@ add_executable(rainflood
   run_command.cpp
   scenario_file.cpp
   checkpoint.cpp
+  folder_lock.cpp
   signals.cpp
   progress.cpp
   run_report.cpp

@@ -2,6 +2,7 @@
 
 #include <zlib.h>
 
+#include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -171,6 +172,7 @@ std::uint32_t terrain_crc(const terrain::Terrain& t) {
 void write_checkpoint(const std::filesystem::path& path, const Checkpoint& c) {
   gis::AtomicFile file(path);
   {
+    errno = 0;
     std::ofstream f(file.temp_path(), std::ios::binary);
     f.write(k_magic, sizeof(k_magic));
     Out out(f);
@@ -179,8 +181,8 @@ void write_checkpoint(const std::filesystem::path& path, const Checkpoint& c) {
     for (const auto& r : c.balance_rows) out.str(r);
     const std::uint32_t crc = out.crc();
     f.write(reinterpret_cast<const char*>(&crc), sizeof(crc));
-    f.flush();
-    if (!f) throw IoError("run: cannot write the checkpoint '" + path.string() + "'");
+    f.close();
+    if (!f) throw IoError("run: cannot write the checkpoint '" + path.string() + "'" + gis::system_reason());
   }
   file.commit();
 }

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 
 #include <unistd.h>
@@ -49,7 +50,11 @@ namespace {
 /// same bad input), or by any rank for an error of its own; over several ranks every rank then stops.
 FILE* g_own_stderr = stderr;  ///< a rank's stderr before ranks other than 0 were silenced
 
+/// Set once a command ends with an error: main then ends without the libraries' exit handlers.
+bool g_failed = false;
+
 int fail(const char* what, int code) {
+  g_failed = true;
   const auto world = rainflood::parallel::world();
   if (world->rank() == 0) {
     std::cerr << "rainflood: error: " << what << "\n";
@@ -82,6 +87,15 @@ int main(int argc, char** argv) {
   }
   const int rc = run_main(argc, argv);
   parallel::mpi_stop();
+  if (g_failed) {
+    // An error can leave a library's own state broken: after a write to flood.nc failed for want of
+    // space, HDF5's teardown at exit crashed (a segfault in H5F__close_cb). The error is printed and
+    // every file of ours is closed, so end without the libraries' exit handlers.
+    std::cout.flush();
+    std::cerr.flush();
+    std::fflush(nullptr);
+    std::_Exit(rc);
+  }
   return rc;
 }
 

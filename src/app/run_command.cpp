@@ -6,11 +6,15 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <filesystem>
 #include <iostream>
 
 #include "app/checkpoint.hpp"
+#include "app/folder_lock.hpp"
 #include "app/commands.hpp"
 #include "app/dem_loading.hpp"
 #include "app/progress.hpp"
@@ -45,6 +49,24 @@ core::Grid<std::uint8_t> rain_cells_of(const rain::RainArea& area, const terrain
 
 namespace {
 
+/// The fault the rank tests inject (docs/parallel.md): RAINFLOOD_FAULT_KILL_RANK_AT_S="R:T" makes rank R
+/// kill itself with SIGKILL at the end of the first step that reaches simulated time T [s], after that
+/// step's output and checkpoint, as a crashed node would; at a simulated time, so on any machine's speed.
+struct KillFault {
+  int rank = -1;
+  double at_s = 0;
+  [[nodiscard]] bool due(int r, double t) const { return rank >= 0 && r == rank && t >= at_s - 1e-9; }
+};
+KillFault kill_fault_from_env() {
+  KillFault f;
+  const char* text = std::getenv("RAINFLOOD_FAULT_KILL_RANK_AT_S");
+  if (!text || !*text) return f;
+  char rest = 0;
+  if (std::sscanf(text, "%d:%lf%c", &f.rank, &f.at_s, &rest) != 2 || f.rank < 0 || !(f.at_s >= 0))
+    throw ConfigError(fmt::format("RAINFLOOD_FAULT_KILL_RANK_AT_S = '{}': expected RANK:SECONDS, e.g. 1:120", text));
+  return f;
+}
+
 namespace fs = std::filesystem;
 
 constexpr const char* k_scenario_as_run = "scenario_as_run.toml";
@@ -71,11 +93,18 @@ scenario::Scenario build_scenario(const RunArgs& a) {
     return s;
   }
   if (!a.scenario_file.empty()) read_scenario_file(a.scenario_file, s);
-  for (const auto& [key, text] : a.flags) scenario::set_from_text(s, key, text, "--" + key);
+  // A file named on the command line is taken from the folder the command runs in; it is kept absolute,
+  // as a scenario file's are, so that scenario_as_run.toml (and --resume) finds it from any folder.
+  auto set = [&](const std::string& key, const std::string& text, const std::string& where) {
+    const scenario::Parameter* p = scenario::find(key);
+    const bool file = p && p->kind == "file" && !text.empty() && fs::exists(text);  // not a GDAL "NETCDF:..." name
+    scenario::set_from_text(s, key, file ? fs::absolute(text).lexically_normal().string() : text, where);
+  };
+  for (const auto& [key, text] : a.flags) set(key, text, "--" + key);
   for (const auto& kv : a.set) {
     const auto eq = kv.find('=');
     if (eq == std::string::npos) throw ConfigError("--set '" + kv + "': expected section.key=value");
-    scenario::set_from_text(s, kv.substr(0, eq), kv.substr(eq + 1), "--set");
+    set(kv.substr(0, eq), kv.substr(eq + 1), "--set");
   }
   scenario::validate(s);
   s.output_every_fitted = s.output_every_s <= 0;
@@ -307,7 +336,11 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
   // Over MPI ranks every rank steps its strip and computes the same maps; rank 0 alone writes files.
   const std::shared_ptr<parallel::Comm> world = parallel::world();
   const bool writer = world->rank() == 0;
-  if (writer) ensure_output_dir(out);
+  std::unique_ptr<FolderLock> lock;  // one live run a folder (rank 0 holds it for all)
+  if (writer) {
+    ensure_output_dir(out);
+    lock = std::make_unique<FolderLock>(out);
+  }
 
   // Outputs: flood.nc on the input's own grid; the scenario as run.
   const std::string history = gis::provenance_line(command_line);
@@ -420,6 +453,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
     const bool at_time = stop_at_given && run.time() >= args.stop_at_s - 1e-9 && run.time() < end - 1e-9;
     return world->any(stop_requested() || at_time);
   };
+  const KillFault fault = kill_fault_from_env();
   bool stopping = false;
   while (run.time() < end - 1e-9 && !(stopping = stop_now())) {
     const double dt = run.rain().max_step(std::min({sc.rain_dt_s, next_output - run.time(), end - run.time()}));
@@ -439,6 +473,7 @@ int run_flood(const RunArgs& args, const std::string& command_line) {
         checkpoint(wall_before + progress.wall_seconds());
       }
     }
+    if (fault.due(world->rank(), run.time())) ::raise(SIGKILL);
     progress.update(run.time(), counts);
   }
   progress.update(run.time(), counts, true);

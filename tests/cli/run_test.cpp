@@ -4,6 +4,7 @@
 // warned of and kept in the remainders;
 // every bad scenario value, unknown key and missing file gets its one-line error.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -352,6 +353,103 @@ TEST(Run, TheScenarioAsRunRunsAgainFromAnotherFolder) {
   const auto b = nlohmann::json::parse(read_text(dir / "again" / "summary.json"));
   EXPECT_EQ(a["volume_m3"]["water_held"].get<double>(), b["volume_m3"]["water_held"].get<double>()) << "deterministic, same scenario";
   EXPECT_GT(a["volume_m3"]["water_held"].get<double>(), 0.0);
+}
+
+TEST(Run, ARunStartedWithARelativeDemPathResumesFromAnotherFolder) {
+  // --dem relative to the folder the command runs in; cut at a simulated time; --resume from elsewhere.
+  TempDir dir("run_relative_resume");
+  std::filesystem::create_directories(dir / "study");
+  std::filesystem::copy_file(k_valley, dir / "study" / "valley.tif");
+  const auto cut = run_command("cd " + quoted(dir.path()) + " && " + k_exe +
+                               " run --dem study/valley.tif --rain-mm-h 100 --rain-hours 0.05 --end-hours 0.1 --stop-at-s 120 --out cut");
+  ASSERT_EQ(cut.exit_code, 130) << cut.output;
+  EXPECT_NE(read_text(dir / "cut" / "scenario_as_run.toml").find((dir / "study" / "valley.tif").lexically_normal().string()), std::string::npos)
+      << "the DEM's path as run, absolute:\n" << read_text(dir / "cut" / "scenario_as_run.toml");
+  const auto resumed = run_command("cd " + quoted(dir / "study") + " && " + k_exe + " run --resume " + quoted(dir / "cut"));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  const auto summary = nlohmann::json::parse(read_text(dir / "cut" / "summary.json"));
+  EXPECT_GT(summary["volume_m3"]["water_held"].get<double>(), 0.0);
+}
+
+TEST(Run, AFolderThatALiveRunHoldsIsRefusedAndAStaleLockTakenOver) {
+  // The lock a run keeps in its output folder: "pid start_ticks host" (0: start unknown). No run is
+  // raced here: a live holder is this test's own process, a dead one a shell that has exited.
+  TempDir dir("run_folder_lock");
+  char host[256] = {};
+  ASSERT_EQ(gethostname(host, sizeof host - 1), 0);
+  const std::string args = " run --dem " + quoted(k_valley) + " --rain-mm-h 100 --rain-hours 0.05 --end-hours 0.1";
+  auto write_lock = [](const std::filesystem::path& folder, const std::string& record) {
+    std::filesystem::create_directories(folder);
+    std::ofstream(folder / ".rainflood.lock") << record;
+  };
+  // Held by a live process on this host, and by a process on another host: refused, nothing written.
+  const std::string live = std::to_string(getpid()) + " 0 " + host + "\n";
+  write_lock(dir / "live", live);
+  const auto refused = run_command(k_exe + args + " --out " + quoted(dir / "live"));
+  EXPECT_NE(refused.exit_code, 0) << refused.output;
+  EXPECT_NE(refused.output.find("a live rainflood run (process " + std::to_string(getpid()) + ") writes into it"), std::string::npos)
+      << refused.output;
+  EXPECT_EQ(read_text(dir / "live" / ".rainflood.lock"), live) << "the holder's lock is left as it was";
+  EXPECT_FALSE(std::filesystem::exists(dir / "live" / "scenario_as_run.toml"));
+  write_lock(dir / "elsewhere", "4242 0 some-other-host\n");
+  const auto remote = run_command(k_exe + args + " --out " + quoted(dir / "elsewhere"));
+  EXPECT_NE(remote.exit_code, 0) << remote.output;
+  EXPECT_NE(remote.output.find("process 4242 on host some-other-host holds it"), std::string::npos) << remote.output;
+  // Left by a process that has ended: taken over with a note; the lock goes when the run is cut and
+  // when the resumed run ends.
+  const auto shell = run_command("echo $$");
+  ASSERT_EQ(shell.exit_code, 0);
+  const std::string dead_pid = shell.output.substr(0, shell.output.find_first_of("\r\n"));
+  write_lock(dir / "stale", dead_pid + " 0 " + host + "\n");
+  const auto cut = run_command(k_exe + args + " --stop-at-s 120 --out " + quoted(dir / "stale"));
+  ASSERT_EQ(cut.exit_code, 130) << cut.output;
+  EXPECT_NE(cut.output.find("was left by process " + dead_pid + ", which no longer runs; taking it over"), std::string::npos) << cut.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "stale" / ".rainflood.lock")) << "a cut run lets its folder go";
+  const auto resumed = run_command(k_exe + " run --resume " + quoted(dir / "stale"));
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(resumed.output.find("taking it over"), std::string::npos) << resumed.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "stale" / ".rainflood.lock"));
+}
+
+TEST(Run, AFullDiskEndsWithAOneLineErrorAndNoHalfWrittenProduct) {
+  // The disk fills at some point of the run: a file size limit (ulimit -f, in KiB) with SIGXFSZ ignored
+  // makes every write past it fail with EFBIG, as a full disk's fail with ENOSPC. Limits from below the
+  // first file to above the largest: the run either finishes or ends with one error line that gives
+  // the system's reason, never a crash, and every file under a product's name reads back whole.
+  TempDir dir("run_full_disk");
+  int failed = 0;
+  for (const int limit_kib : {20, 40, 60, 140, 4000}) {
+    SCOPED_TRACE("ulimit -f " + std::to_string(limit_kib));
+    const auto out = dir / ("limit_" + std::to_string(limit_kib));
+    const auto r = run_command("bash -c \"trap '' XFSZ; ulimit -f " + std::to_string(limit_kib) + "; exec " + k_exe + " run --dem " +
+                               quoted(k_valley) + " --rain-mm-h 100 --rain-hours 0.05 --end-hours 0.1 --out " + quoted(out) + "\"");
+    ASSERT_GE(r.exit_code, 0) << r.output;
+    EXPECT_LE(r.exit_code, 3) << "an error, not a crash:\n" << r.output;
+    if (r.exit_code != 0) {
+      ++failed;
+      std::size_t lines = 0;
+      for (std::size_t at = r.output.find("rainflood: error: "); at != std::string::npos; at = r.output.find("rainflood: error: ", at + 1)) ++lines;
+      EXPECT_EQ(lines, 1u) << r.output;
+      EXPECT_NE(r.output.find("(File too large)"), std::string::npos) << "the system's reason:\n" << r.output;
+    }
+    for (const auto& entry : std::filesystem::directory_iterator(out)) {
+      const std::string name = entry.path().filename().string();
+      SCOPED_TRACE(name);
+      EXPECT_EQ(name.find(".part-"), std::string::npos) << "no temporary file left";
+      const std::string ext = entry.path().extension().string();
+      if (ext == ".tif") {
+        EXPECT_FALSE(band_values(entry.path()).empty()) << "GDAL reads it whole";
+      } else if (ext == ".nc") {
+        EXPECT_FALSE(band_values("NETCDF:\"" + entry.path().string() + "\":elevation").empty()) << "GDAL reads flood.nc";
+      } else if (ext == ".json") {
+        EXPECT_TRUE(nlohmann::json::accept(read_text(entry.path())));
+      }
+    }
+    if (r.exit_code == 0) {
+      EXPECT_TRUE(std::filesystem::exists(out / "summary.json")) << r.output;
+    }
+  }
+  EXPECT_GE(failed, 3) << "the small limits stop the run";
 }
 
 TEST(Run, ARegionalDemOf1KmCellsRunsOnTheShallowEngine) {

@@ -3,9 +3,9 @@
 
 1. The sample DEM's demo storm on 1, 2 and 4 ranks: every GeoTIFF product, flood.nc's depth slices,
    mass_balance.csv and summary.json's volumes must be the same, bit for bit.
-2. One rank of two killed (SIGKILL) after the first checkpoint: mpirun fails, the checkpoint from the
-   last output time stays valid, and `--resume` on two ranks ends with the products of a run never
-   interrupted.
+2. One rank of two killed (SIGKILL, by the run's fault hook at 120 s simulated, after the second
+   checkpoint): mpirun fails, the checkpoint from the last output time stays valid, and `--resume` on two
+   ranks ends with the products of a run never interrupted.
 
 Usage: ranks_run_test.py RAINFLOOD MPIEXEC SCENARIO WORKDIR
 """
@@ -13,7 +13,6 @@ import csv
 import json
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -95,30 +94,14 @@ straight = os.path.join(work, "straight")
 run(1, straight, *longer)
 killed = os.path.join(work, "killed")
 cmd = [mpiexec, "--oversubscribe", "-np", "2", rainflood, "run", scenario, "--set", f"run.out={killed}", *longer]
-launcher = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+# Rank 1 kills itself (SIGKILL) at the end of the step that reaches 120 s simulated, after that step's
+# checkpoint: a fault at a simulated time (RAINFLOOD_FAULT_KILL_RANK_AT_S), so no race with the run.
 checkpoint = os.path.join(killed, "checkpoint.bin")
-deadline = time.time() + 120
-while not os.path.exists(checkpoint) and time.time() < deadline and launcher.poll() is None:
-    time.sleep(0.05)
-victim = None
-for pid in os.listdir("/proc"):
-    if not pid.isdigit():
-        continue
-    try:
-        with open(f"/proc/{pid}/environ", "rb") as f:
-            environ = f.read().split(b"\0")
-        with open(f"/proc/{pid}/cmdline", "rb") as f:
-            cmdline = f.read()
-    except OSError:
-        continue
-    if b"OMPI_COMM_WORLD_RANK=1" in environ and killed.encode() in cmdline:
-        victim = int(pid)
-if victim is None or launcher.poll() is not None:
-    sys.exit(f"FAIL: no rank 1 to kill (checkpoint {os.path.exists(checkpoint)}, mpirun {launcher.poll()})")
-os.kill(victim, signal.SIGKILL)
-_, err = launcher.communicate(timeout=120)
+launcher = subprocess.Popen(cmd, env={**env, "RAINFLOOD_FAULT_KILL_RANK_AT_S": "1:120"}, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+_, err = launcher.communicate()
 said = [l.strip() for l in err.splitlines() if "noticed" in l or "exited on signal" in l]
-print(f"killed rank 1 (pid {victim}); mpirun exited {launcher.returncode}: {said[:1]}")
+print(f"rank 1 killed at 120 s simulated; mpirun exited {launcher.returncode}: {said[:1]}")
 if launcher.returncode == 0:
     failures.append("mpirun exited 0 after a rank was killed")
 if not os.path.exists(checkpoint):
