@@ -91,7 +91,21 @@ FolderLock::FolderLock(const fs::path& folder) : m_path(folder / k_file_name), m
       fs::remove(tmp, ec);
       return;
     }
-    const int err = errno;
+    int err = errno;
+    if (err == EPERM || err == EOPNOTSUPP || err == ENOSYS) {
+      // A file system without hard links (FAT, some network shares): create the lock's name exclusively
+      // and write the record into it (a reader may then see it empty for a moment, and take it for stale).
+      const int fd = ::open(m_path.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
+      if (fd >= 0) {
+        const bool whole = ::write(fd, m_record.data(), m_record.size()) == static_cast<ssize_t>(m_record.size());
+        ::close(fd);
+        std::error_code ec;
+        fs::remove(tmp, ec);
+        if (!whole) throw IoError(fmt::format("--out '{}': cannot write its lock file {}", folder.string(), m_path.string()));
+        return;
+      }
+      err = errno;
+    }
     if (err != EEXIST) {
       std::error_code ec;
       fs::remove(tmp, ec);
