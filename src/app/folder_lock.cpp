@@ -13,6 +13,7 @@
 #include <fmt/format.h>
 
 #include "core/error.hpp"
+#include "gis/atomic_file.hpp"
 
 namespace rainflood::app {
 namespace {
@@ -80,17 +81,21 @@ std::string FolderLock::own_record() {
 
 FolderLock::FolderLock(const fs::path& folder) : m_path(folder / k_file_name), m_record(own_record()) {
   const fs::path tmp = folder / fmt::format("{}.{}.tmp", k_file_name, static_cast<long>(::getpid()));
+  struct RemovedOnExit {  // the temporary record goes on every way out of this constructor
+    const fs::path& path;
+    ~RemovedOnExit() {
+      std::error_code ec;
+      fs::remove(path, ec);
+    }
+  } removed_on_exit{tmp};
   {
+    errno = 0;
     std::ofstream f(tmp, std::ios::trunc);
     f << m_record;
-    if (!f.flush()) throw IoError(fmt::format("--out '{}': cannot write its lock file {} ({})", folder.string(), tmp.string(), std::strerror(errno)));
+    if (!f.flush()) throw IoError(fmt::format("--out '{}': cannot write its lock file {}{}", folder.string(), tmp.string(), gis::system_reason()));
   }
   for (int attempt = 0; attempt < 3; ++attempt) {
-    if (::link(tmp.c_str(), m_path.c_str()) == 0) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      return;
-    }
+    if (::link(tmp.c_str(), m_path.c_str()) == 0) return;
     int err = errno;
     if (err == EPERM || err == EOPNOTSUPP || err == ENOSYS) {
       // A file system without hard links (FAT, some network shares): create the lock's name exclusively
@@ -99,42 +104,29 @@ FolderLock::FolderLock(const fs::path& folder) : m_path(folder / k_file_name), m
       if (fd >= 0) {
         const bool whole = ::write(fd, m_record.data(), m_record.size()) == static_cast<ssize_t>(m_record.size());
         ::close(fd);
-        std::error_code ec;
-        fs::remove(tmp, ec);
         if (!whole) throw IoError(fmt::format("--out '{}': cannot write its lock file {}", folder.string(), m_path.string()));
         return;
       }
       err = errno;
     }
-    if (err != EEXIST) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
+    if (err != EEXIST)
       throw IoError(fmt::format("--out '{}': cannot create its lock file {} ({})", folder.string(), m_path.string(), std::strerror(err)));
-    }
     const Holder h = read_holder(m_path);
     const bool here = h.parsed && h.host == host_name();
-    if (h.parsed && !here) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
+    if (h.parsed && !here)
       throw ConfigError(fmt::format("--out '{}': process {} on host {} holds it ({}); expected a folder no live run writes into: "
                                     "choose another --out, or delete the lock if that run has ended",
                                     folder.string(), h.pid, h.host, m_path.string()));
-    }
-    if (here && still_runs(h)) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
+    if (here && still_runs(h))
       throw ConfigError(fmt::format("--out '{}': a live rainflood run (process {}) writes into it; expected a folder no other run "
                                     "writes into: wait for it to end, or choose another --out",
                                     folder.string(), h.pid));
-    }
     // The holder has ended (or its lock is unreadable): take it over.
     std::cerr << fmt::format("rainflood: note: {} was left by process {}, which no longer runs; taking it over\n", m_path.string(),
                              h.parsed ? std::to_string(h.pid) : std::string("(unreadable)"));
     std::error_code ec;
     fs::remove(m_path, ec);
   }
-  std::error_code ec;
-  fs::remove(tmp, ec);
   throw IoError(fmt::format("--out '{}': cannot take its lock file {}: another process keeps creating it", folder.string(), m_path.string()));
 }
 
