@@ -12,6 +12,7 @@ option(RAINFLOOD_WITH_GIS "Build gis/ (GDAL, PROJ, netCDF) and the rainflood pro
 set(RAINFLOOD_WITH_VIEWER "AUTO" CACHE STRING "OpenGL preview in viewer/: AUTO (if OpenGL, EGL, GLFW and libpng are found), ON (required), OFF")
 set_property(CACHE RAINFLOOD_WITH_VIEWER PROPERTY STRINGS AUTO ON OFF)
 option(RAINFLOOD_BUILD_TESTS "Build the GoogleTest suite and the benchmarks" ON)
+option(RAINFLOOD_FUZZ "Build the libFuzzer programs in tests/fuzz (Clang; the \"fuzz\" preset, scripts/fuzz.sh)" OFF)
 option(RAINFLOOD_WARNINGS_AS_ERRORS "Treat compiler warnings as errors (CI sets this)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -23,6 +24,14 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 if(CMAKE_SOURCE_DIR STREQUAL CMAKE_BINARY_DIR)
   message(FATAL_ERROR "rainflood: build outside the source tree, e.g. cmake -S . -B build")
+endif()
+
+if(RAINFLOOD_FUZZ AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "rainflood: RAINFLOOD_FUZZ=ON needs Clang's libFuzzer (compiler here: ${CMAKE_CXX_COMPILER_ID}); "
+                      "configure with the \"fuzz\" preset (cmake --preset fuzz), which sets clang++")
+endif()
+if(RAINFLOOD_FUZZ AND (NOT RAINFLOOD_WITH_GIS OR NOT RAINFLOOD_BUILD_TESTS))
+  message(FATAL_ERROR "rainflood: RAINFLOOD_FUZZ=ON needs RAINFLOOD_WITH_GIS and RAINFLOOD_BUILD_TESTS: the readers it fuzzes are in gis/ and src/app")
 endif()
 
 # ---- CUDA: a first-class language, found or refused explicitly.

@@ -9,6 +9,7 @@ add_library(rainflood_gis STATIC
   geotiff_writer.cpp
   netcdf_writer.cpp
   raster_reader.cpp
+  netcdf_guard.cpp
   storm_reader.cpp
   roughness_reader.cpp
   soil_reader.cpp

@@ -10,6 +10,7 @@
 #include "core/error.hpp"
 #include "crs.hpp"
 #include "gdal_env.hpp"
+#include "netcdf_guard.hpp"
 
 namespace rainflood::gis {
 namespace {
@@ -68,10 +69,15 @@ void ground_cell_size(const core::GeoGrid& grid, bool geographic, double linear_
 
 Dem read_dem(const std::filesystem::path& path, const DemReadOptions& options) {
   ensure_gdal();
+  // GDAL's virtual file systems (/vsimem/, /vsizip/, /vsicurl/ ...) are GDAL's to find.
+  const bool virtual_path = path.string().rfind("/vsi", 0) == 0;
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) fail(path, "no such file");
-  if (std::filesystem::is_directory(path, ec)) fail(path, "is a folder, not a raster file");
-  if (!std::ifstream(path, std::ios::binary)) fail(path, "cannot be read (permission denied?)");
+  if (!virtual_path) {
+    if (!std::filesystem::exists(path, ec)) fail(path, "no such file");
+    if (std::filesystem::is_directory(path, ec)) fail(path, "is a folder, not a raster file");
+    if (!std::ifstream(path, std::ios::binary)) fail(path, "cannot be read (permission denied?)");
+    refuse_damaged_netcdf(path.string(), "gis::read_dem");
+  }
 
   reset_gdal_error();
   GDALDatasetUniquePtr ds(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
@@ -89,6 +95,8 @@ Dem read_dem(const std::filesystem::path& path, const DemReadOptions& options) {
   double gt[6];
   if (ds->GetGeoTransform(gt) != CE_None) fail(path, "has no geotransform; expected a georeferenced raster");
   for (int i = 0; i < 6; ++i) info.grid.gt[static_cast<std::size_t>(i)] = gt[i];
+  for (int i = 0; i < 6; ++i)
+    if (!std::isfinite(gt[i])) fail(path, "geotransform term " + std::to_string(i) + " is " + std::to_string(gt[i]) + "; expected finite numbers");
   if (gt[2] != 0.0 || gt[4] != 0.0) {
     std::ostringstream msg;
     msg << "rotated or sheared geotransform (rotation terms " << gt[2] << ", " << gt[4]
@@ -132,6 +140,12 @@ Dem read_dem(const std::filesystem::path& path, const DemReadOptions& options) {
   if (info.vertical_unit_m < 0) fail(path, "elevation unit '" + unit + "' is not one rainflood knows; expected m or ft");
 
   ground_cell_size(info.grid, info.geographic, info.linear_unit_m, info.cell_width_m, info.cell_height_m);
+  // 1 mm to 100 km: past either end the geotransform is in other units than the CRS says, or damaged.
+  constexpr double k_min_cell_m = 1e-3, k_max_cell_m = 1e5;
+  for (const double c : {info.cell_width_m, info.cell_height_m})
+    if (!(c >= k_min_cell_m && c <= k_max_cell_m))
+      fail(path, "cells of " + fmt_metres(info.cell_width_m) + " x " + fmt_metres(info.cell_height_m) +
+                     " on the ground; expected 1 mm to 100 km (is the geotransform in the CRS's units?)");
   info.memory = terrain::estimate_run_memory(info.grid.nx, info.grid.ny, info.cell_width_m, info.cell_height_m);
   const std::uint64_t limit = options.memory_limit_bytes.value_or(terrain::available_memory_bytes());
   const auto available = static_cast<double>(limit);

@@ -14,7 +14,8 @@ namespace rainflood::gis {
 
 std::vector<std::uint8_t> read_drape(const std::filesystem::path& path, const terrain::Terrain& terrain) {
   const std::string what = "--drape " + path.string();
-  if (!std::filesystem::is_regular_file(path)) throw InputError(what + ": no such file; expected an image (GeoTIFF) over the DEM");
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(what + ": no such file; expected an image (GeoTIFF) over the DEM");
   ensure_gdal();
   reset_gdal_error();
   GDALDatasetUniquePtr ds(GDALDataset::Open(path.string().c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));

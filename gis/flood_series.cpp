@@ -28,7 +28,8 @@ core::Grid<float> read_slice(const FloodSeries& series, const std::string& name,
 
 FloodSeries open_flood_series(const std::filesystem::path& path) {
   const std::string what = "--replay";
-  if (!std::filesystem::is_regular_file(path)) throw InputError(what + " " + path.string() + ": no such file; expected a run's flood.nc");
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(what + " " + path.string() + ": no such file; expected a run's flood.nc");
   FloodSeries s;
   s.path = path;
   const Raster elevation = read_raster(subdataset(path, "elevation"), what + " " + path.string() + " (variable elevation)");

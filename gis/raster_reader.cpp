@@ -7,6 +7,7 @@
 
 #include "core/error.hpp"
 #include "gdal_env.hpp"
+#include "netcdf_guard.hpp"
 
 namespace rainflood::gis {
 namespace {
@@ -14,7 +15,9 @@ namespace {
 GDALDatasetUniquePtr open_raster(const std::string& path, const std::string& what) {
   ensure_gdal();
   const bool subdataset = path.rfind("NETCDF:", 0) == 0;
-  if (!subdataset && !std::filesystem::exists(path)) throw InputError(what + ": '" + path + "': no such file");
+  std::error_code ec;  // a name too long or of a folder that cannot be read is no such file too
+  if (!subdataset && !std::filesystem::exists(path, ec)) throw InputError(what + ": '" + path + "': no such file");
+  refuse_damaged_netcdf(subdataset ? netcdf_file_of(path) : path, what);
   reset_gdal_error();
   GDALDatasetUniquePtr ds(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
   if (!ds) throw InputError(what + ": '" + path + "': not a raster GDAL can open (" + last_gdal_error() + ")");

@@ -1,6 +1,7 @@
 #include "storm_reader.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -71,7 +72,8 @@ core::Grid<float> frame_on_terrain(const Raster& r, double factor_m_s, const ter
 rain::Storm read_storm_netcdf(const std::filesystem::path& path, const std::string& variable,
                               const terrain::Terrain& terrain, const core::Grid<std::uint8_t>& rain_cells) {
   const std::string what = "rain.grid: '" + path.string() + "'";
-  if (!std::filesystem::exists(path)) throw InputError(what + ": no such file");
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw InputError(what + ": no such file");
   const std::string sub = "NETCDF:\"" + path.string() + "\":" + variable;
   const auto times = band_metadata(sub, "NETCDF_DIM_time", what + " variable '" + variable + "'");
   const std::string time_units = dataset_metadata(sub, "time#units", what);
@@ -80,7 +82,14 @@ rain::Storm read_storm_netcdf(const std::filesystem::path& path, const std::stri
                      " time steps; expected a time dimension with at least 2 (the last frame lasts as long as the one before)");
   const double unit_s = seconds_per_time_unit(time_units, what);
   std::vector<double> t;
-  for (const auto& s : times) t.push_back(std::stod(s) * unit_s);
+  for (const auto& s : times) {
+    // strtod, not stod: a time too small for a normal double is a time (0), not an error.
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);
+    if (s.empty() || end != s.c_str() + s.size() || !std::isfinite(v * unit_s))
+      throw InputError(what + ": variable '" + variable + "' has the time '" + s + "'; expected a finite number of " + time_units);
+    t.push_back(v * unit_s);
+  }
   rain::Storm storm;
   for (std::size_t k = 0; k < t.size(); ++k) {
     const Raster r = read_raster(sub, what, static_cast<int>(k) + 1);

@@ -20,6 +20,10 @@ status=0
 ctest --output-on-failure -j "$(nproc)" --timeout 3600 -E '^Decomposition\.' "$@" || status=$?
 # The runs under mpirun: Open MPI's plugins leave allocations whose code it has unloaded at
 # MPI_Finalize, so LeakSanitizer cannot name (or suppress) them. AddressSanitizer and UBSan stay on.
-ASAN_OPTIONS="${ASAN_OPTIONS/detect_leaks=1/detect_leaks=0}" ctest --output-on-failure -j "$(nproc)" --timeout 3600 -R '^Decomposition\.' "$@" ||
-  status=$?
+# A selection of the user's (-R ...) replaces this pass's own; a selection without Decomposition
+# tests skips the pass.
+if [ $# -eq 0 ] || [[ "$*" == *Decomposition* ]]; then
+  ASAN_OPTIONS="${ASAN_OPTIONS/detect_leaks=1/detect_leaks=0}" ctest --output-on-failure -j "$(nproc)" --timeout 3600 -R '^Decomposition\.' "$@" ||
+    status=$?
+fi
 exit "$status"

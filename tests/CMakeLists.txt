@@ -36,7 +36,7 @@ function(rainflood_test name)
 endfunction()
 
 # Core and rain: no GDAL, so they build on the GPU machine too.
-rainflood_test(core_tests SOURCES core/philox_test.cpp core/storm_test.cpp core/terrain_test.cpp LIBS rainflood_core)
+rainflood_test(core_tests SOURCES core/philox_test.cpp core/storm_test.cpp core/terrain_test.cpp core/text_test.cpp LIBS rainflood_core)
 rainflood_test(sph_tests SOURCES sph/sph_kernel_test.cpp sph/neighbour_test.cpp sph/sph_physics_test.cpp
   sph/coupling_test.cpp sph/sph_scenes.cpp LIBS rainflood_core)
 rainflood_test(sph_gpu_tests SOURCES sph/sph_gpu_parity_test.cpp sph/sph_scenes.cpp LIBS rainflood_backends)
@@ -53,7 +53,7 @@ if(RAINFLOOD_WITH_GIS)
     cli/infiltration_cli_test.cpp cli/geographic_cli_test.cpp
     ${PROJECT_SOURCE_DIR}/src/app/progress.cpp
     validation/rain_on_dem_test.cpp validation/fill_spill.cpp $<$<BOOL:${RAINFLOOD_HAS_VIEWER}>:cli/render_cli_test.cpp>
-    LIBS rainflood_gis GDAL::GDAL nlohmann_json::nlohmann_json fmt::fmt TIMEOUT 1500)
+    LIBS rainflood_app_files rainflood_gis GDAL::GDAL nlohmann_json::nlohmann_json fmt::fmt TIMEOUT 1500)
   # The run report's parts (src/report), read back through GDAL.
   rainflood_test(report_tests SOURCES report/report_test.cpp LIBS rainflood_report GDAL::GDAL)
   # The demo (README command 1's scenario) once; then its report in headless Chromium and its QGIS styles.
@@ -72,6 +72,8 @@ if(RAINFLOOD_WITH_GIS)
              $<TARGET_FILE:rainflood> ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR}/sample_dems/demo.toml ${CMAKE_CURRENT_BINARY_DIR}/ranks_run)
     set_tests_properties(Decomposition.RunOnRanksAsUsersDo PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_WAIT_POLICY=passive")
   endif()
+  # The fuzz targets' saved inputs (tests/fuzz); the fuzzers themselves with RAINFLOOD_FUZZ.
+  add_subdirectory(fuzz)
   foreach(t cli_tests gis_tests)
     add_dependencies(${t} rainflood)
     target_compile_definitions(${t} PRIVATE RAINFLOOD_EXE="$<TARGET_FILE:rainflood>")

@@ -16,7 +16,9 @@
 namespace rainflood::app {
 namespace {
 
-constexpr char k_magic[8] = {'R', 'F', 'C', 'K', '0', '0', '0', '5'};  ///< "RFCK" and the format
+constexpr const char* k_magic = k_checkpoint_format_tag.data();
+constexpr std::size_t k_magic_bytes = k_checkpoint_format_tag.size();
+static_assert(k_magic_bytes == 8);
 
 /// Writes the fields and keeps the CRC-32 of every byte written.
 class Out {
@@ -47,11 +49,13 @@ private:
   std::uint32_t m_crc = 0;
 };
 
+/// Reads the fields of a body of `bytes` bytes; an array longer than what is left of them is damage.
 class In {
 public:
-  In(std::istream& f, std::string where) : m_f(f), m_where(std::move(where)) {}
+  In(std::istream& f, std::size_t bytes, std::string where) : m_f(f), m_left(bytes), m_where(std::move(where)) {}
   template <class T>
   void pod(T& v) {
+    take(sizeof(T));
     m_f.read(reinterpret_cast<char*>(&v), sizeof(T));
     if (!m_f) throw ConfigError(m_where + ": checkpoint is truncated");
   }
@@ -59,10 +63,21 @@ public:
   void vec(std::vector<T>& v) {
     std::uint64_t n = 0;
     pod(n);
-    if (n > (std::uint64_t{1} << 36)) throw ConfigError(m_where + ": checkpoint is damaged (array of " + std::to_string(n) + ")");
+    if (n > m_left / sizeof(T))
+      throw ConfigError(m_where + ": checkpoint is damaged (an array of " + std::to_string(n) + " values where " + std::to_string(m_left) +
+                        " bytes are left)");
+    take(n * sizeof(T));
     v.resize(n);
     if (n) m_f.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
     if (!m_f) throw ConfigError(m_where + ": checkpoint is truncated");
+  }
+  /// The count of a list of arrays, each at least 8 bytes (its length) in the file.
+  std::uint64_t count() {
+    std::uint64_t n = 0;
+    pod(n);
+    if (n > m_left / sizeof(std::uint64_t))
+      throw ConfigError(m_where + ": checkpoint is damaged (a list of " + std::to_string(n) + " where " + std::to_string(m_left) + " bytes are left)");
+    return n;
   }
   void str(std::string& s) {
     std::vector<char> c;
@@ -77,9 +92,44 @@ public:
   }
 
 private:
+  void take(std::size_t n) {
+    if (n > m_left) throw ConfigError(m_where + ": checkpoint is truncated");
+    m_left -= n;
+  }
   std::istream& m_f;
+  std::size_t m_left;
   std::string m_where;
 };
+
+template <class T>
+void check_grid(const core::Grid<T>& g, const char* name, const std::string& where) {
+  if (g.nx < 0 || g.ny < 0 || g.data.size() != std::size_t(g.nx) * std::size_t(g.ny))
+    throw ConfigError(fmt::format("{}: checkpoint is damaged (the {} grid is {} x {} but holds {} cells)", where, name, g.nx, g.ny, g.data.size()));
+}
+
+template <class... V>
+void check_lengths(const char* name, const std::string& where, std::size_t n, const V&... arrays) {
+  if (((arrays.size() != n) || ...))
+    throw ConfigError(fmt::format("{}: checkpoint is damaged (the {}' arrays differ in length)", where, name));
+}
+
+/// Arrays that belong together are of one length, and grids hold their cells: a body that passed its
+/// CRC but was written wrongly is refused here, not in the engine that restores it.
+void check_shapes(const Checkpoint& c, const std::string& where) {
+  const auto& e = c.engine;
+  const auto& d = e.rain.drops;
+  check_lengths("drops", where, d.x.size(), d.y, d.z, d.vx, d.vy, d.vz, d.carried);
+  const auto& q = e.sph.particles;
+  check_lengths("3D particles", where, q.x.size(), q.y, q.z, q.vx, q.vy, q.vz);
+  const auto& p = e.shallow.particles;
+  check_lengths("shallow particles", where, p.x.size(), p.y, p.u, p.v, p.d, p.h, p.volume);
+  if (!e.shallow.ax.empty() || !e.shallow.ay.empty()) check_lengths("shallow particles", where, p.x.size(), e.shallow.ax, e.shallow.ay);
+  check_lengths("inflows", where, e.inflow.remainder.size(), e.inflow.booked, e.inflow.births);
+  check_grid(e.rain.matrix.hits, "rain hits", where);
+  check_grid(e.rain.matrix.volume, "rain volume", where);
+  check_grid(e.coupling.surface, "coupling surface", where);
+  check_grid(e.shallow_surface, "shallow surface", where);
+}
 
 template <class IO, class Batch>
 void batch(IO& io, Batch& b) {
@@ -174,7 +224,7 @@ void write_checkpoint(const std::filesystem::path& path, const Checkpoint& c) {
   {
     errno = 0;
     std::ofstream f(file.temp_path(), std::ios::binary);
-    f.write(k_magic, sizeof(k_magic));
+    f.write(k_magic, k_magic_bytes);
     Out out(f);
     fields(out, const_cast<Checkpoint&>(c));
     out.pod(static_cast<std::uint64_t>(c.balance_rows.size()));
@@ -192,30 +242,31 @@ Checkpoint read_checkpoint(const std::filesystem::path& path, const CheckpointOw
   std::ifstream f(path, std::ios::binary);
   if (!f) throw ConfigError(where + ": no checkpoint (was the run interrupted?)");
   std::string file((std::istreambuf_iterator<char>(f)), {});
-  if (file.size() < sizeof(k_magic) || std::memcmp(file.data(), k_magic, 4) != 0)
+  if (file.size() < k_magic_bytes || std::memcmp(file.data(), k_magic, 4) != 0)
     throw ConfigError(where + " is not a rainflood checkpoint");
-  if (std::memcmp(file.data(), k_magic, sizeof(k_magic)) != 0)
+  if (std::memcmp(file.data(), k_magic, k_magic_bytes) != 0)
     throw ConfigError(where + " is a checkpoint of another rainflood version (format " + file.substr(4, 4) + ", this one reads " +
                       std::string(k_magic + 4, 4) + "): run it again from the start");
-  if (file.size() < sizeof(k_magic) + 2 * sizeof(std::uint32_t) + sizeof(std::uint32_t))
+  if (file.size() < k_magic_bytes + 2 * sizeof(std::uint32_t) + sizeof(std::uint32_t))
     throw ConfigError(where + ": checkpoint is truncated");
-  const std::size_t body_bytes = file.size() - sizeof(k_magic) - sizeof(std::uint32_t);
+  const std::size_t body_bytes = file.size() - k_magic_bytes - sizeof(std::uint32_t);
   std::uint32_t stored = 0;
-  std::memcpy(&stored, file.data() + sizeof(k_magic) + body_bytes, sizeof(stored));
-  const std::uint32_t actual = crc32_of(file.data() + sizeof(k_magic), body_bytes);
+  std::memcpy(&stored, file.data() + k_magic_bytes + body_bytes, sizeof(stored));
+  const std::uint32_t actual = crc32_of(file.data() + k_magic_bytes, body_bytes);
   if (actual != stored)
     throw ConfigError(fmt::format("{}: checkpoint is damaged or truncated (CRC-32 {:08x} of its bytes, {:08x} recorded): run it again from the start",
                                   where, actual, stored));
-  file.resize(sizeof(k_magic) + body_bytes);
-  file.erase(0, sizeof(k_magic));
+  file.resize(k_magic_bytes + body_bytes);
+  file.erase(0, k_magic_bytes);
   std::istringstream body(std::move(file), std::ios::binary);
   Checkpoint c;
-  In in(body, where);
+  In in(body, body_bytes, where);
   fields(in, c);
-  std::uint64_t rows = 0;
-  in.pod(rows);
-  c.balance_rows.resize(rows);
+  c.balance_rows.resize(in.count());
   for (auto& r : c.balance_rows) in.str(r);
+  if (body.peek() != std::char_traits<char>::eof())
+    throw ConfigError(where + ": checkpoint is damaged (bytes after its last field)");
+  check_shapes(c, where);
   if (c.owner.dem_crc != expected.dem_crc)
     throw ConfigError(fmt::format("{}: checkpoint was written for another DEM (CRC-32 {:08x}; the scenario's DEM now reads {:08x})", where,
                                   c.owner.dem_crc, expected.dem_crc));

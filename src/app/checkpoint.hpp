@@ -3,12 +3,16 @@
 // in one binary file written under a temporary name and renamed.
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "pipeline/flow_engine.hpp"
 #include "terrain/terrain.hpp"
 
 namespace rainflood::app {
+
+/// The first 8 bytes of a checkpoint: "RFCK" and the format's number.
+inline constexpr std::string_view k_checkpoint_format_tag = "RFCK0005";
 
 /// What a checkpoint belongs to: CRC-32s of the DEM the run stands on and of its scenario_as_run.toml.
 struct CheckpointOwner {
@@ -31,8 +35,8 @@ struct Checkpoint {
 /// The file: a format tag, the owner, the state, and a CRC-32 of everything after the tag.
 void write_checkpoint(const std::filesystem::path& path, const Checkpoint& c);
 /// A ConfigError naming the file, before any state is restored, when it is missing, of another
-/// version, truncated, damaged (its CRC does not match its bytes), or written for another DEM or
-/// scenario than `expected`.
+/// version, truncated, damaged (its CRC does not match its bytes, or its arrays do not fit the file or
+/// one another), or written for another DEM or scenario than `expected`.
 Checkpoint read_checkpoint(const std::filesystem::path& path, const CheckpointOwner& expected);
 
 /// CRC-32 (zlib's) of bytes, chained from `crc`.

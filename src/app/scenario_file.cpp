@@ -41,7 +41,8 @@ double number_of(const toml::table& t, const char* key, const std::string& where
 
 void read_scenario_file(const std::filesystem::path& path, scenario::Scenario& s) {
   const std::string where = path.string();
-  if (!std::filesystem::exists(path)) throw ConfigError(where + ": no such scenario file");
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw ConfigError(where + ": no such scenario file");
   toml::table root;
   try {
     root = toml::parse_file(path.string());

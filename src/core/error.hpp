@@ -4,13 +4,17 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/text.hpp"
+
 namespace rainflood {
 
 /// Base of every error rainflood reports. The message is one line that names the
-/// component, the input (file, key) and what was expected.
+/// component, the input (file, key) and what was expected. Whatever it quotes (a line of a user's
+/// file, a library's message) is made printable and one line here: core::one_line.
 class Error : public std::runtime_error {
 public:
-  using std::runtime_error::runtime_error;
+  explicit Error(const std::string& message) : std::runtime_error(core::one_line(message)) {}
+  explicit Error(const char* message) : Error(std::string(message)) {}
 };
 
 /// A bad scenario or command-line value: names the key, the value and the allowed range.

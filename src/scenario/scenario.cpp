@@ -10,10 +10,17 @@
 namespace rainflood::scenario {
 namespace {
 
+/// A TOML basic string: quotes and backslashes escaped, control characters as \uXXXX.
 std::string quoted(const std::string& s) {
+  static const char* hex = "0123456789ABCDEF";
   std::string out = "\"";
   for (char c : s) {
+    const auto b = static_cast<unsigned char>(c);
     if (c == '"' || c == '\\') out += '\\';
+    if ((b < 0x20 && c != '\t') || b == 0x7F) {
+      out += std::string("\\u00") + hex[b >> 4] + hex[b & 15];
+      continue;
+    }
     out += c;
   }
   return out + "\"";
@@ -47,6 +54,7 @@ double as_number(const Parameter& p, const Value& v, const std::string& where) {
 std::string as_text(const Parameter& p, const Value& v, const std::string& where) {
   const auto* s = std::get_if<std::string>(&v);
   if (!s) bad(where, p, "(not text)", p.kind == "choice" ? range_text(p) : "a quoted text");
+  if (!core::is_plain_text(*s)) bad(where, p, quoted(*s), "UTF-8 text without line breaks or other control characters");
   if (p.kind == "choice") {
     for (const auto& c : p.choices)
       if (c == *s) return *s;

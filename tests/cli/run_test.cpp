@@ -16,6 +16,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "app/checkpoint.hpp"
 #include "gis/dem_reader.hpp"
 #include "gis/geotiff_writer.hpp"
 #include "gis/gis_test_util.hpp"
@@ -235,6 +236,13 @@ TEST(Run, ADamagedOrForeignCheckpointIsRefusedAndTheFolderKept) {
                    write_bytes(f / "checkpoint.bin", bytes);
                  }),
                  "another rainflood version");
+  // A body whose CRC matches but that holds more than its fields: written wrongly, not damaged on disk.
+  expect_refused(spoiled("bytes_after_the_fields", [&](const std::filesystem::path& f) {
+                   std::string body = intact.substr(8, intact.size() - 12) + std::string(16, '\0');
+                   const std::uint32_t crc = app::crc32_of(body.data(), body.size());
+                   write_bytes(f / "checkpoint.bin", intact.substr(0, 8) + body + std::string(reinterpret_cast<const char*>(&crc), 4));
+                 }),
+                 "bytes after its last field");
   expect_refused(spoiled("edited_scenario", [&](const std::filesystem::path& f) {
                    write_bytes(f / "scenario_as_run.toml", read_text(f / "scenario_as_run.toml") + "\n# edited\n");
                  }),

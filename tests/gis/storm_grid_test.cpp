@@ -118,3 +118,32 @@ TEST(StormGrid, CrsThatCannotBeTransformedIsRefused) {
   EXPECT_NE(m.find("local.tif"), std::string::npos) << m;
   EXPECT_NE(m.find("cannot be transformed"), std::string::npos) << m;
 }
+
+TEST(StormGrid, AClassicNetcdfWhoseHeaderClaimsMoreThanTheFileHoldsIsRefusedBeforeNetcdfReadsIt) {
+  // The valley DEM as a classic NetCDF (CDF-1) reads as a DEM; with its dimension count raised to 2^30
+  // (the netCDF library would allocate for that many), it is refused in one line naming the file.
+  TempDir dir("netcdf_guard");
+  const auto nc = dir / "valley.nc";
+  {
+    GDALDatasetUniquePtr src(GDALDataset::Open(k_valley.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
+    ASSERT_TRUE(src);
+    const char* options[] = {"FORMAT=NC", nullptr};
+    GDALDatasetUniquePtr out(GetGDALDriverManager()->GetDriverByName("netCDF")->CreateCopy(nc.c_str(), src.get(), FALSE,
+                                                                                            const_cast<char**>(options), nullptr, nullptr));
+    ASSERT_TRUE(out);
+  }
+  const gis::Dem intact = gis::read_dem(nc);
+  EXPECT_EQ(intact.terrain.nx(), 48);
+  std::string bytes;
+  {
+    std::ifstream f(nc, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(f), {});
+  }
+  ASSERT_EQ(bytes.substr(0, 4), std::string("CDF\x01", 4));
+  ASSERT_EQ(bytes.substr(8, 4), std::string("\0\0\0\x0a", 4)) << "the dimension list's tag";
+  bytes.replace(12, 4, std::string("\x40\0\0\0", 4));
+  std::ofstream(dir / "damaged.nc", std::ios::binary) << bytes;
+  const std::string m = error_of([&] { gis::read_dem(dir / "damaged.nc"); });
+  EXPECT_NE(m.find("damaged.nc"), std::string::npos) << m;
+  EXPECT_NE(m.find("damaged NetCDF header (a list of 1073741824 entries"), std::string::npos) << m;
+}

@@ -1,0 +1,144 @@
+#include "netcdf_guard.hpp"
+
+#include <cstdint>
+#include <fstream>
+#include <vector>
+
+#include "core/error.hpp"
+
+namespace rainflood::gis {
+namespace {
+
+/// Walks the header as the classic format defines it: big-endian counts; CDF-5 widens the list
+/// counts, dimension lengths, dimension ids and variable sizes to 8 bytes, CDF-2 and CDF-5 the offsets.
+class HeaderWalk {
+public:
+  HeaderWalk(std::vector<unsigned char> bytes, std::uint64_t file_bytes, int version)
+      : m_b(std::move(bytes)), m_file_bytes(file_bytes), m_version(version) {}
+
+  /// Empty when the header fits, else what does not.
+  std::string problem() {
+    try {
+      m_at = 4;
+      count();  // the number of records
+      const std::uint64_t dims = list(0x0A);
+      for (std::uint64_t k = 0; k < dims; ++k) {
+        name();
+        count();
+      }
+      attributes();
+      const std::uint64_t vars = list(0x0B);
+      for (std::uint64_t k = 0; k < vars; ++k) {
+        name();
+        const std::uint64_t rank = bounded(count(), m_version == 5 ? 8 : 4, "a variable's dimension list");
+        for (std::uint64_t d = 0; d < rank; ++d)
+          if ((m_version == 5 ? u64() : u32()) >= dims) throw Bad{"a variable of a dimension the header does not have"};
+        attributes();
+        type_size(u32());
+        count();                         // vsize
+        m_version == 1 ? u32() : u64();  // begin
+      }
+    } catch (const Bad& b) {
+      return b.what;
+    }
+    return "";
+  }
+
+private:
+  struct Bad {
+    std::string what;
+  };
+  struct PastBuffer {};  ///< the header goes on past the bytes read: what was read fits
+
+  std::uint64_t u32() {
+    need(4);
+    std::uint64_t v = 0;
+    for (int k = 0; k < 4; ++k) v = v << 8 | m_b[m_at++];
+    return v;
+  }
+  std::uint64_t u64() {
+    need(8);
+    std::uint64_t v = 0;
+    for (int k = 0; k < 8; ++k) v = v << 8 | m_b[m_at++];
+    return v;
+  }
+  std::uint64_t count() { return m_version == 5 ? u64() : u32(); }
+  void need(std::uint64_t n) {
+    if (m_at + n > m_b.size()) {
+      if (m_b.size() < m_file_bytes) throw PastBuffer{};
+      throw Bad{"the header ends before the file does"};
+    }
+  }
+  /// `n` elements of at least `bytes` each must fit in the file's bytes after this point.
+  std::uint64_t bounded(std::uint64_t n, std::uint64_t bytes, const char* what) {
+    if (n > (m_file_bytes - std::min<std::uint64_t>(m_at, m_file_bytes)) / bytes)
+      throw Bad{std::string(what) + " of " + std::to_string(n) + " entries, more than the file's " + std::to_string(m_file_bytes) + " bytes hold"};
+    return n;
+  }
+  /// A tagged list: ABSENT (two zeros) or the tag and its count.
+  std::uint64_t list(std::uint64_t tag) {
+    const std::uint64_t t = u32();
+    const std::uint64_t n = count();
+    if (t == 0 && n == 0) return 0;
+    if (t != tag) throw Bad{"a list tag " + std::to_string(t) + " where " + std::to_string(tag) + " belongs"};
+    return bounded(n, 8, "a list");
+  }
+  void skip(std::uint64_t n) {
+    const std::uint64_t padded = (n + 3) / 4 * 4;
+    if (padded > m_file_bytes - std::min<std::uint64_t>(m_at, m_file_bytes)) throw Bad{"a name or value of " + std::to_string(n) + " bytes, past the file's end"};
+    if (m_at + padded > m_b.size()) throw PastBuffer{};
+    m_at += padded;
+  }
+  void name() { skip(u32()); }
+  std::uint64_t type_size(std::uint64_t type) {
+    static constexpr std::uint64_t size[] = {0, 1, 1, 2, 4, 4, 8, 1, 2, 4, 8, 8};
+    if (type < 1 || type > (m_version == 5 ? 11u : 6u)) throw Bad{"a value of unknown type " + std::to_string(type)};
+    return size[type];
+  }
+  void attributes() {
+    const std::uint64_t n = list(0x0C);
+    for (std::uint64_t k = 0; k < n; ++k) {
+      name();
+      const std::uint64_t bytes = type_size(u32());
+      const std::uint64_t values = bounded(count(), bytes, "an attribute");
+      skip(values * bytes);
+    }
+  }
+
+  std::vector<unsigned char> m_b;
+  std::uint64_t m_file_bytes;
+  int m_version;
+  std::uint64_t m_at = 0;
+};
+
+}  // namespace
+
+void refuse_damaged_netcdf(const std::string& path, const std::string& what) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return;  // the reader that follows says what is wrong
+  unsigned char magic[4] = {};
+  if (!f.read(reinterpret_cast<char*>(magic), 4) || magic[0] != 'C' || magic[1] != 'D' || magic[2] != 'F') return;
+  const int version = magic[3];
+  if (version != 1 && version != 2 && version != 5) return;  // netCDF refuses it in one line itself
+  f.seekg(0, std::ios::end);
+  const auto file_bytes = static_cast<std::uint64_t>(f.tellg());
+  // A header of more than 64 MiB is checked as far as that.
+  const std::uint64_t read = std::min<std::uint64_t>(file_bytes, std::uint64_t{64} << 20);
+  std::vector<unsigned char> bytes(read);
+  f.seekg(0);
+  f.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(read));
+  if (!f) return;
+  const std::string problem = HeaderWalk(std::move(bytes), file_bytes, version).problem();
+  if (!problem.empty()) throw InputError(what + ": '" + path + "': damaged NetCDF header (" + problem + ")");
+}
+
+std::string netcdf_file_of(const std::string& subdataset) {
+  std::string rest = subdataset.substr(subdataset.find(':') + 1);
+  if (!rest.empty() && rest[0] == '"') {
+    const auto end = rest.find('"', 1);
+    return end == std::string::npos ? rest.substr(1) : rest.substr(1, end - 1);
+  }
+  return rest.substr(0, rest.rfind(':'));
+}
+
+}  // namespace rainflood::gis
