@@ -9,8 +9,9 @@
 namespace rainflood::gis {
 namespace {
 
-/// Walks the header as the classic format defines it: big-endian counts; CDF-5 widens the list
-/// counts, dimension lengths, dimension ids and variable sizes to 8 bytes, CDF-2 and CDF-5 the offsets.
+/// Walks the header as the classic format defines it: big-endian counts; CDF-5 widens every count
+/// (records, lists, names, values, dimension lengths and ids, variable sizes) to 8 bytes, CDF-2 and
+/// CDF-5 the offsets; type tags stay 4 bytes.
 class HeaderWalk {
 public:
   HeaderWalk(std::vector<unsigned char> bytes, std::uint64_t file_bytes, int version)
@@ -20,23 +21,36 @@ public:
   std::string problem() {
     try {
       m_at = 4;
-      count();  // the number of records
+      const std::uint64_t records = count();
+      const bool streaming = records == (m_version == 5 ? ~std::uint64_t{0} : 0xFFFFFFFFu);
       const std::uint64_t dims = list(0x0A);
+      std::vector<std::uint64_t> length;  // 0: the record dimension
       for (std::uint64_t k = 0; k < dims; ++k) {
         name();
-        count();
+        length.push_back(count());
       }
       attributes();
       const std::uint64_t vars = list(0x0B);
       for (std::uint64_t k = 0; k < vars; ++k) {
         name();
         const std::uint64_t rank = bounded(count(), m_version == 5 ? 8 : 4, "a variable's dimension list");
-        for (std::uint64_t d = 0; d < rank; ++d)
-          if ((m_version == 5 ? u64() : u32()) >= dims) throw Bad{"a variable of a dimension the header does not have"};
+        // Its values, saturated: GDAL makes a band of every index past the two spatial dimensions, so
+        // a dimension that claims more than the file holds has it make billions.
+        std::uint64_t values = 1;
+        bool record = false;
+        for (std::uint64_t d = 0; d < rank; ++d) {
+          const std::uint64_t id = m_version == 5 ? u64() : u32();
+          if (id >= dims) throw Bad{"a variable of a dimension the header does not have"};
+          record = record || length[id] == 0;
+          const std::uint64_t n = length[id] == 0 ? records : length[id];
+          values = n == 0 ? 0 : (values > m_file_bytes / n ? m_file_bytes + 1 : values * n);
+        }
         attributes();
-        type_size(u32());
+        const std::uint64_t bytes = type_size(u32());
         count();                         // vsize
         m_version == 1 ? u32() : u64();  // begin
+        if (!(record && streaming) && values > m_file_bytes / bytes)
+          throw Bad{"a variable of more values than the file's " + std::to_string(m_file_bytes) + " bytes hold"};
       }
     } catch (const Bad& b) {
       return b.what;
@@ -89,7 +103,7 @@ private:
     if (m_at + padded > m_b.size()) throw PastBuffer{};
     m_at += padded;
   }
-  void name() { skip(u32()); }
+  void name() { skip(count()); }
   std::uint64_t type_size(std::uint64_t type) {
     static constexpr std::uint64_t size[] = {0, 1, 1, 2, 4, 4, 8, 1, 2, 4, 8, 8};
     if (type < 1 || type > (m_version == 5 ? 11u : 6u)) throw Bad{"a value of unknown type " + std::to_string(type)};

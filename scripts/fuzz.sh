@@ -8,7 +8,8 @@
 # copy the input into tests/fuzz/corpus/<target>/, where the ctest case Fuzz.* replays it for good.
 # Needs clang, libFuzzer and LLVM's OpenMP (Debian: clang libfuzzer-14-dev libomp-14-dev).
 #
-#   bash scripts/fuzz.sh [SECONDS per target, default 600] [target ...]   (targets: all by default)
+#   bash scripts/fuzz.sh [SECONDS per target, default 600] [target ...]   (targets: all by default;
+#   RAINFLOOD_FUZZ_JOBS=N runs N at once instead of one a core)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
@@ -51,7 +52,7 @@ run_one() {
     -rss_limit_mb=2048 -artifact_prefix="$out/findings/$t/" "$out/corpus/$t" "tests/fuzz/corpus/$t" > "$out/logs/$t.log" 2>&1 || true
 }
 
-jobs=$(nproc)
+jobs=${RAINFLOOD_FUZZ_JOBS:-$(nproc)}  # targets at once
 status=0
 pids=()
 for t in "${targets[@]}"; do

@@ -1,6 +1,7 @@
 // Gridded storms through gis/: a CF-NetCDF series in another CRS and a GeoTIFF list, resampled to
 // the DEM's grid; and the errors for grids that cannot be used.
 #include <gtest/gtest.h>
+#include <netcdf.h>
 
 #include <cmath>
 #include <fstream>
@@ -10,6 +11,7 @@
 #include "gis/dem_reader.hpp"
 #include "gis/geotiff_writer.hpp"
 #include "gis/gis_test_util.hpp"
+#include "gis/netcdf_guard.hpp"
 #include "gis/netcdf_writer.hpp"
 #include "gis/storm_reader.hpp"
 
@@ -146,4 +148,48 @@ TEST(StormGrid, AClassicNetcdfWhoseHeaderClaimsMoreThanTheFileHoldsIsRefusedBefo
   const std::string m = error_of([&] { gis::read_dem(dir / "damaged.nc"); });
   EXPECT_NE(m.find("damaged.nc"), std::string::npos) << m;
   EXPECT_NE(m.find("damaged NetCDF header (a list of 1073741824 entries"), std::string::npos) << m;
+}
+
+TEST(StormGrid, TheNetcdfHeaderCheckTakesEveryClassicFormatThatNetcdfWrites) {
+  // CDF-1, CDF-2 (64-bit offsets) and CDF-5 (64-bit data), each with dimensions, global and variable
+  // attributes of several types and a record dimension, pass the check; each with one name's length
+  // raised past the file's end is refused.
+  TempDir dir("netcdf_formats");
+  for (const auto& [name, mode] : {std::pair{"cdf1", NC_CLASSIC_MODEL}, std::pair{"cdf2", NC_64BIT_OFFSET}, std::pair{"cdf5", NC_64BIT_DATA}}) {
+    SCOPED_TRACE(name);
+    const auto path = dir / (std::string(name) + ".nc");
+    int nc = 0, t = 0, y = 0, x = 0, v = 0;
+    ASSERT_EQ(nc_create(path.c_str(), NC_CLOBBER | (mode == NC_CLASSIC_MODEL ? 0 : mode), &nc), NC_NOERR);
+    ASSERT_EQ(nc_def_dim(nc, "time", NC_UNLIMITED, &t), NC_NOERR);
+    ASSERT_EQ(nc_def_dim(nc, "y", 3, &y), NC_NOERR);
+    ASSERT_EQ(nc_def_dim(nc, "x", 5, &x), NC_NOERR);
+    const int dims[] = {t, y, x};
+    ASSERT_EQ(nc_def_var(nc, "rain", NC_FLOAT, 3, dims, &v), NC_NOERR);
+    ASSERT_EQ(nc_put_att_text(nc, v, "units", 6, "mm h-1"), NC_NOERR);
+    const double fill = -9999.0;
+    ASSERT_EQ(nc_put_att_double(nc, v, "scale", NC_DOUBLE, 1, &fill), NC_NOERR);
+    const short flags[] = {1, 2, 3};
+    ASSERT_EQ(nc_put_att_short(nc, NC_GLOBAL, "flags", NC_SHORT, 3, flags), NC_NOERR);
+    ASSERT_EQ(nc_put_att_text(nc, NC_GLOBAL, "title", 5, "storm"), NC_NOERR);
+    ASSERT_EQ(nc_enddef(nc), NC_NOERR);
+    std::vector<float> frame(15, 2.5f);
+    const std::size_t start[] = {0, 0, 0}, count[] = {1, 3, 5};
+    ASSERT_EQ(nc_put_vara_float(nc, v, start, count, frame.data()), NC_NOERR);
+    ASSERT_EQ(nc_close(nc), NC_NOERR);
+    EXPECT_NO_THROW(gis::refuse_damaged_netcdf(path.string(), "rain.grid"));
+
+    std::string bytes;
+    {
+      std::ifstream f(path, std::ios::binary);
+      bytes.assign(std::istreambuf_iterator<char>(f), {});
+    }
+    const std::size_t at = bytes.find("time");  // the first dimension's name; its length comes just before
+    ASSERT_NE(at, std::string::npos);
+    const std::size_t width = mode == NC_64BIT_DATA ? 8 : 4;
+    bytes.replace(at - width, width, std::string(width - 2, '\0') + "\x7f\xff");
+    const auto damaged = dir / (std::string(name) + "_damaged.nc");
+    std::ofstream(damaged, std::ios::binary) << bytes;
+    const std::string m = error_of([&] { gis::refuse_damaged_netcdf(damaged.string(), "rain.grid"); });
+    EXPECT_NE(m.find("damaged NetCDF header (a name or value of 32767 bytes, past the file's end)"), std::string::npos) << m;
+  }
 }
