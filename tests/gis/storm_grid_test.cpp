@@ -126,6 +126,7 @@ TEST(StormGrid, AClassicNetcdfWhoseHeaderClaimsMoreThanTheFileHoldsIsRefusedBefo
   // (the netCDF library would allocate for that many), it is refused in one line naming the file.
   TempDir dir("netcdf_guard");
   const auto nc = dir / "valley.nc";
+  GDALAllRegister();  // ctest runs this test alone: no reader has registered GDAL's drivers yet
   {
     GDALDatasetUniquePtr src(GDALDataset::Open(k_valley.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
     ASSERT_TRUE(src);
