@@ -1,5 +1,6 @@
 #include "netcdf_guard.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <fstream>
 #include <vector>
@@ -12,10 +13,11 @@ namespace {
 /// Walks the header as the classic format defines it: big-endian counts; CDF-5 widens every count
 /// (records, lists, names, values, dimension lengths and ids, variable sizes) to 8 bytes, CDF-2 and
 /// CDF-5 the offsets; type tags stay 4 bytes.
+/// Reads the file as far as the walk needs (the header, a few KB as a rule): the raster readers call
+/// the check at every open, once a frame of a storm.
 class HeaderWalk {
 public:
-  HeaderWalk(std::vector<unsigned char> bytes, std::uint64_t file_bytes, int version)
-      : m_b(std::move(bytes)), m_file_bytes(file_bytes), m_version(version) {}
+  HeaderWalk(std::ifstream& f, std::uint64_t file_bytes, int version) : m_f(f), m_file_bytes(file_bytes), m_version(version) {}
 
   /// Empty when the header fits, else what does not.
   std::string problem() {
@@ -54,6 +56,8 @@ public:
       }
     } catch (const Bad& b) {
       return b.what;
+    } catch (const PastBuffer&) {
+      return "";
     }
     return "";
   }
@@ -64,28 +68,33 @@ private:
   };
   struct PastBuffer {};  ///< the header goes on past the bytes read: what was read fits
 
-  std::uint64_t u32() {
-    need(4);
+  /// A big-endian number of `width` bytes.
+  std::uint64_t big_endian(int width) {
+    need(static_cast<std::uint64_t>(width));
     std::uint64_t v = 0;
-    for (int k = 0; k < 4; ++k) v = v << 8 | m_b[m_at++];
+    for (int k = 0; k < width; ++k) v = v << 8 | m_b[m_at++];
     return v;
   }
-  std::uint64_t u64() {
-    need(8);
-    std::uint64_t v = 0;
-    for (int k = 0; k < 8; ++k) v = v << 8 | m_b[m_at++];
-    return v;
-  }
-  std::uint64_t count() { return m_version == 5 ? u64() : u32(); }
+  std::uint64_t u32() { return big_endian(4); }
+  std::uint64_t u64() { return big_endian(8); }
+  std::uint64_t count() { return big_endian(m_version == 5 ? 8 : 4); }
+  /// The file's bytes after this point.
+  [[nodiscard]] std::uint64_t left() const { return m_file_bytes - std::min(m_at, m_file_bytes); }
+  /// `n` more bytes in the buffer: read from the file in chunks of at least 64 KiB, up to 64 MiB in all
+  /// (a header that goes on past that is checked as far as that).
   void need(std::uint64_t n) {
-    if (m_at + n > m_b.size()) {
-      if (m_b.size() < m_file_bytes) throw PastBuffer{};
-      throw Bad{"the header ends before the file does"};
-    }
+    constexpr std::uint64_t k_chunk = std::uint64_t{64} << 10, k_most = std::uint64_t{64} << 20;
+    if (m_at + n <= m_b.size()) return;
+    if (n > left()) throw Bad{"the header ends before the file does"};
+    const std::uint64_t want = std::min({m_file_bytes, k_most, std::max(m_at + n, m_b.size() + k_chunk)});
+    if (m_at + n > want) throw PastBuffer{};
+    const std::size_t had = m_b.size();
+    m_b.resize(want);
+    if (!m_f.read(reinterpret_cast<char*>(m_b.data() + had), static_cast<std::streamsize>(want - had))) throw PastBuffer{};
   }
   /// `n` elements of at least `bytes` each must fit in the file's bytes after this point.
   std::uint64_t bounded(std::uint64_t n, std::uint64_t bytes, const char* what) {
-    if (n > (m_file_bytes - std::min<std::uint64_t>(m_at, m_file_bytes)) / bytes)
+    if (n > left() / bytes)
       throw Bad{std::string(what) + " of " + std::to_string(n) + " entries, more than the file's " + std::to_string(m_file_bytes) + " bytes hold"};
     return n;
   }
@@ -99,8 +108,8 @@ private:
   }
   void skip(std::uint64_t n) {
     const std::uint64_t padded = (n + 3) / 4 * 4;
-    if (padded > m_file_bytes - std::min<std::uint64_t>(m_at, m_file_bytes)) throw Bad{"a name or value of " + std::to_string(n) + " bytes, past the file's end"};
-    if (m_at + padded > m_b.size()) throw PastBuffer{};
+    if (padded > left()) throw Bad{"a name or value of " + std::to_string(n) + " bytes, past the file's end"};
+    need(padded);
     m_at += padded;
   }
   void name() { skip(count()); }
@@ -119,7 +128,8 @@ private:
     }
   }
 
-  std::vector<unsigned char> m_b;
+  std::ifstream& m_f;
+  std::vector<unsigned char> m_b;  ///< the file's first bytes
   std::uint64_t m_file_bytes;
   int m_version;
   std::uint64_t m_at = 0;
@@ -136,13 +146,9 @@ void refuse_damaged_netcdf(const std::string& path, const std::string& what) {
   if (version != 1 && version != 2 && version != 5) return;  // netCDF refuses it in one line itself
   f.seekg(0, std::ios::end);
   const auto file_bytes = static_cast<std::uint64_t>(f.tellg());
-  // A header of more than 64 MiB is checked as far as that.
-  const std::uint64_t read = std::min<std::uint64_t>(file_bytes, std::uint64_t{64} << 20);
-  std::vector<unsigned char> bytes(read);
   f.seekg(0);
-  f.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(read));
   if (!f) return;
-  const std::string problem = HeaderWalk(std::move(bytes), file_bytes, version).problem();
+  const std::string problem = HeaderWalk(f, file_bytes, version).problem();
   if (!problem.empty()) throw InputError(what + ": '" + path + "': damaged NetCDF header (" + problem + ")");
 }
 

@@ -54,12 +54,10 @@ run_one() {
 
 jobs=${RAINFLOOD_FUZZ_JOBS:-$(nproc)}  # targets at once
 status=0
-pids=()
 for t in "${targets[@]}"; do
   while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || true; done
   echo "fuzz.sh: $t for $seconds s ($out/logs/$t.log)"
   run_one "$t" &
-  pids+=("$!")
 done
 wait || true
 
